@@ -1,0 +1,104 @@
+//! Scores the LK flow on the synthetic scenes and times it, beside OpenCV DIS run by
+//! scripts/dis_flow.py on the same files.
+//!
+//! ```text
+//! cargo run --release --example flow_eval -- score DIR [WxH]   # writes DIR/<scene>/view_0.png, view_1.png
+//! python3 scripts/dis_flow.py DIR/<scene>                      # writes dis_01.flo, dis_10.flo
+//! cargo run --release --example flow_eval -- score DIR [WxH]   # again: now scores DIS too
+//! cargo run --release --example flow_eval -- bench DIR [WxH] [N]
+//! ```
+
+use std::path::Path;
+
+use closeup::eval::flow_errors;
+use closeup::flow::FlowParams;
+use closeup::scene::{render_scene, scene_names};
+use closeup::{io, GpuOptions, Renderer};
+
+fn size_arg(s: Option<&String>, default: (u32, u32)) -> (u32, u32) {
+    s.map(|s| io::parse_size(s).expect("size WxH"))
+        .unwrap_or(default)
+}
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let mode = args.get(1).map(String::as_str).unwrap_or("score");
+    let dir = Path::new(args.get(2).map(String::as_str).unwrap_or("/tmp/flow_eval"));
+    let renderer = Renderer::new(&GpuOptions {
+        adapter: std::env::var("CLOSEUP_ADAPTER").ok(),
+        pipeline_cache: true,
+    })?;
+    let params = FlowParams::default();
+    match mode {
+        "score" => {
+            let (w, h) = size_arg(args.get(3), (640, 480));
+            println!(
+                "{:<10} {:>9} {:>9} {:>9} {:>9}   (AEPE px on non-occluded pixels, {w}x{h})",
+                "scene", "ours 01", "ours 10", "DIS 01", "DIS 10"
+            );
+            for name in scene_names() {
+                let scene = render_scene(name, w, h)?;
+                let (a, b) = (scene.view(0.0).unwrap(), scene.view(1.0).unwrap());
+                let folder = dir.join(name);
+                std::fs::create_dir_all(&folder)?;
+                io::write_png(folder.join("view_0.png"), a)?;
+                io::write_png(folder.join("view_1.png"), b)?;
+                let out = renderer.flow(a, b, &params)?;
+                io::write_flo(folder.join("ours_01.flo"), &out.forward)?;
+                io::write_flo(folder.join("ours_10.flo"), &out.backward)?;
+                let e01 = flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01));
+                let e10 = flow_errors(&out.backward, &scene.flow_10, Some(&scene.occ_10));
+                let dis = |file: &str, gt, occ| {
+                    io::read_flo(folder.join(file))
+                        .ok()
+                        .filter(|f| (f.width, f.height) == (w, h))
+                        .map(|f| format!("{:9.3}", flow_errors(&f, gt, Some(occ)).aepe))
+                        .unwrap_or_else(|| format!("{:>9}", "-"))
+                };
+                println!(
+                    "{:<10} {:9.3} {:9.3} {} {}   outliers(>3px) ours {:.2}%",
+                    name,
+                    e01.aepe,
+                    e10.aepe,
+                    dis("dis_01.flo", &scene.flow_01, &scene.occ_01),
+                    dis("dis_10.flo", &scene.flow_10, &scene.occ_10),
+                    100.0 * e01.outlier_rate
+                );
+            }
+        }
+        "bench" => {
+            let (w, h) = size_arg(args.get(3), (1280, 720));
+            let runs: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(5);
+            let scene = render_scene("layers", w, h)?;
+            let (a, b) = (scene.view(0.0).unwrap(), scene.view(1.0).unwrap());
+            let folder = dir.join(format!("bench_{w}x{h}"));
+            std::fs::create_dir_all(&folder)?;
+            io::write_png(folder.join("view_0.png"), a)?;
+            io::write_png(folder.join("view_1.png"), b)?;
+            // The first run compiles pipelines and allocates the per-size pool.
+            renderer.flow(a, b, &params)?;
+            let mut walls = Vec::new();
+            let mut last = None;
+            for _ in 0..runs {
+                let t = std::time::Instant::now();
+                let out = renderer.flow(a, b, &params)?;
+                walls.push(t.elapsed().as_secs_f64() * 1e3);
+                last = Some(out);
+            }
+            walls.sort_by(f64::total_cmp);
+            let out = last.unwrap();
+            let gpu_total: f64 = out.timings.iter().map(|t| t.gpu_ms).sum();
+            for t in &out.timings {
+                println!("  {:<26} {:8.1} ms", t.name, t.gpu_ms);
+            }
+            println!(
+                "ours, both directions, {w}x{h}: median wall {:.1} ms (min {:.1}), GPU passes {:.1} ms",
+                walls[walls.len() / 2],
+                walls[0],
+                gpu_total
+            );
+        }
+        other => anyhow::bail!("unknown mode '{other}' (score | bench)"),
+    }
+    Ok(())
+}

@@ -1,0 +1,160 @@
+//! `closeup flow A B -o AB.flo [--backward BA.flo] [--viz AB.png] [--confidence C.png]`.
+
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+use clap::Args;
+use closeup::flow::FlowParams;
+use closeup::io;
+use closeup::Image;
+
+use super::{CliResult, Failure, GlobalArgs};
+
+/// The flow estimator's parameters as flags (shared by every command that computes flow).
+#[derive(Args, Clone, Debug)]
+pub struct FlowParamArgs {
+    /// Most pyramid levels, full resolution included.
+    #[arg(long, default_value_t = FlowParams::default().levels)]
+    pub flow_levels: u32,
+    /// Smallest side of the coarsest pyramid level.
+    #[arg(long, default_value_t = FlowParams::default().min_level_side)]
+    pub flow_min_side: u32,
+    /// Finest level LK runs at (0 = full resolution; 1 = half, faster).
+    #[arg(long, default_value_t = FlowParams::default().finest_level)]
+    pub flow_finest_level: u32,
+    /// LK window radius in pixels.
+    #[arg(long, default_value_t = FlowParams::default().window_radius)]
+    pub flow_window_radius: u32,
+    /// LK window Gaussian sigma in pixels.
+    #[arg(long, default_value_t = FlowParams::default().window_sigma)]
+    pub flow_window_sigma: f32,
+    /// Warp-and-solve iterations per level.
+    #[arg(long, default_value_t = FlowParams::default().iterations)]
+    pub flow_iterations: u32,
+    /// Regularisation added to the structure tensor.
+    #[arg(long, default_value_t = FlowParams::default().regularisation)]
+    pub flow_regularisation: f32,
+    /// Skip the 3x3 median between levels.
+    #[arg(long)]
+    pub flow_no_median: bool,
+    /// Forward-backward error (px) above which a pixel counts as occluded.
+    #[arg(long, default_value_t = FlowParams::default().fb_threshold)]
+    pub flow_fb_threshold: f32,
+    /// Iterations of the edge-aware, confidence-weighted smoothing.
+    #[arg(long, default_value_t = FlowParams::default().smoothing_iterations)]
+    pub flow_smoothing_iterations: u32,
+    /// Radius of the edge-aware smoothing.
+    #[arg(long, default_value_t = FlowParams::default().smoothing_radius)]
+    pub flow_smoothing_radius: u32,
+    /// Colour sigma of the edge-aware smoothing (RGB in [0, 1]).
+    #[arg(long, default_value_t = FlowParams::default().colour_sigma)]
+    pub flow_colour_sigma: f32,
+}
+
+impl FlowParamArgs {
+    pub fn params(&self) -> FlowParams {
+        FlowParams {
+            levels: self.flow_levels,
+            min_level_side: self.flow_min_side,
+            finest_level: self.flow_finest_level,
+            window_radius: self.flow_window_radius,
+            window_sigma: self.flow_window_sigma,
+            iterations: self.flow_iterations,
+            regularisation: self.flow_regularisation,
+            median: !self.flow_no_median,
+            fb_threshold: self.flow_fb_threshold,
+            smoothing_iterations: self.flow_smoothing_iterations,
+            smoothing_radius: self.flow_smoothing_radius,
+            colour_sigma: self.flow_colour_sigma,
+            ..FlowParams::default()
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct FlowArgs {
+    /// First image (view 0).
+    pub a: PathBuf,
+    /// Second image (view 1).
+    pub b: PathBuf,
+    /// Flow A→B (Middlebury .flo).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Flow B→A (.flo).
+    #[arg(long, value_name = "BA.flo")]
+    pub backward: Option<PathBuf>,
+    /// Colour-wheel picture of the A→B flow (PNG).
+    #[arg(long, value_name = "AB.png")]
+    pub viz: Option<PathBuf>,
+    /// Confidence of the A→B flow as a grey PNG (white = consistent both ways).
+    #[arg(long, value_name = "C.png")]
+    pub confidence: Option<PathBuf>,
+    /// Print per-pass GPU times.
+    #[arg(long)]
+    pub timing: bool,
+    #[command(flatten)]
+    pub flow: FlowParamArgs,
+}
+
+pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
+    let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
+    let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Failure::Runtime(anyhow!(
+            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
+            args.a.display(),
+            a.width,
+            a.height,
+            args.b.display(),
+            b.width,
+            b.height
+        )));
+    }
+    let min = closeup::flow::MIN_SIDE;
+    if a.width < min || a.height < min {
+        return Err(Failure::Runtime(anyhow!(
+            "'{}' is {}x{}: optical flow needs at least {min}x{min} pixels",
+            args.a.display(),
+            a.width,
+            a.height
+        )));
+    }
+    let params = args.flow.params();
+    params
+        .validate()
+        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let renderer = global.renderer()?;
+    let started = std::time::Instant::now();
+    let out = renderer.flow(&a, &b, &params)?;
+    let elapsed = started.elapsed();
+    io::write_flo(&args.output, &out.forward).map_err(anyhow::Error::from)?;
+    if let Some(path) = &args.backward {
+        io::write_flo(path, &out.backward).map_err(anyhow::Error::from)?;
+    }
+    if let Some(path) = &args.viz {
+        io::write_png(path, &io::flow_to_colour(&out.forward, None)).map_err(anyhow::Error::from)?;
+    }
+    if let Some(path) = &args.confidence {
+        let mut img = Image::filled(a.width, a.height, [0.0, 0.0, 0.0, 1.0]);
+        for (p, &c) in img.pixels.iter_mut().zip(&out.confidence_forward) {
+            *p = [c, c, c, 1.0];
+        }
+        io::write_png(path, &img).map_err(anyhow::Error::from)?;
+    }
+    if args.timing {
+        for t in &out.timings {
+            println!("{:<28} {:8.2} ms", t.name, t.gpu_ms);
+        }
+        println!("{:<28} {:8.2} ms", "wall (incl. upload, readback)", elapsed.as_secs_f64() * 1e3);
+    } else if !global.quiet {
+        let occluded = out.occlusion_forward.values.iter().filter(|v| **v).count();
+        eprintln!(
+            "flow {}x{} in {:.0} ms; {:.1}% of pixels fail the forward-backward check",
+            a.width,
+            a.height,
+            elapsed.as_secs_f64() * 1e3,
+            100.0 * occluded as f64 / out.occlusion_forward.values.len() as f64
+        );
+    }
+    Ok(())
+}

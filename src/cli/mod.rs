@@ -1,0 +1,81 @@
+//! Argument parsing and the subcommands.
+
+mod eval_cmd;
+mod flow_cmd;
+mod info;
+mod scene_cmd;
+
+use clap::{Args, Parser, Subcommand};
+
+/// How a command failed: usage errors exit 2, everything else 1.
+pub enum Failure {
+    Usage(String),
+    Runtime(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Failure::Runtime(e)
+    }
+}
+
+impl From<closeup::Error> for Failure {
+    fn from(e: closeup::Error) -> Self {
+        Failure::Runtime(e.into())
+    }
+}
+
+pub type CliResult = Result<(), Failure>;
+
+#[derive(Parser)]
+#[command(
+    name = "closeup",
+    version,
+    about = "Virtual viewpoints and close-ups from two photographs, by optical flow on the GPU"
+)]
+pub struct Cli {
+    #[command(flatten)]
+    pub global: GlobalArgs,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Args, Clone)]
+pub struct GlobalArgs {
+    /// Use the adapter whose name contains this (case-insensitive); also CLOSEUP_ADAPTER.
+    #[arg(long, global = true, value_name = "NAME")]
+    pub adapter: Option<String>,
+    /// Print only warnings and errors.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+}
+
+impl GlobalArgs {
+    pub fn renderer(&self) -> anyhow::Result<closeup::Renderer> {
+        Ok(closeup::Renderer::new(&closeup::GpuOptions {
+            adapter: self.adapter.clone(),
+            pipeline_cache: true,
+        })?)
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Adapter, backend, driver, and the limits and features that matter here.
+    Info(info::InfoArgs),
+    /// Render a synthetic ground-truth scene (views, exact flow, occlusion, dolly close-ups).
+    Scene(scene_cmd::SceneArgs),
+    /// Score the pipeline and the baselines on a scene folder.
+    Eval(eval_cmd::EvalArgs),
+    /// Optical flow both ways (pyramid Lucas-Kanade on the GPU), confidence and visualisation.
+    Flow(flow_cmd::FlowArgs),
+}
+
+pub fn run(cli: Cli) -> CliResult {
+    match cli.command {
+        Command::Info(args) => info::run(&cli.global, args),
+        Command::Scene(args) => scene_cmd::run(&cli.global, args),
+        Command::Eval(args) => eval_cmd::run(&cli.global, args),
+        Command::Flow(args) => flow_cmd::run(&cli.global, args),
+    }
+}

@@ -1,0 +1,125 @@
+//! Plain-Rust reference of the dense LK step at one level, the same arithmetic as
+//! flow_gradients, flow_window_blur, flow_residual and flow_solve (border clamp, normalised
+//! Gaussian window, regularised solve, step clamp), for the tests to compare the GPU against.
+
+use super::FlowParams;
+
+fn at<T: Copy>(v: &[T], w: u32, h: u32, x: i64, y: i64) -> T {
+    let x = x.clamp(0, w as i64 - 1) as usize;
+    let y = y.clamp(0, h as i64 - 1) as usize;
+    v[y * w as usize + x]
+}
+
+fn window(radius: u32, sigma: f32) -> Vec<f32> {
+    let r = radius as i32;
+    let raw: Vec<f32> = (-r..=r)
+        .map(|k| (-((k * k) as f32) / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let total: f32 = raw.iter().sum();
+    raw.iter().map(|v| v / total).collect()
+}
+
+fn blur4(src: &[[f32; 4]], w: u32, h: u32, weights: &[f32], horizontal: bool) -> Vec<[f32; 4]> {
+    let r = (weights.len() / 2) as i64;
+    let mut out = vec![[0.0f32; 4]; src.len()];
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let mut s = [0.0f32; 4];
+            for (t, wk) in weights.iter().enumerate() {
+                let k = t as i64 - r;
+                let v = if horizontal {
+                    at(src, w, h, x + k, y)
+                } else {
+                    at(src, w, h, x, y + k)
+                };
+                for c in 0..4 {
+                    s[c] += wk * v[c];
+                }
+            }
+            out[(y * w as i64 + x) as usize] = s;
+        }
+    }
+    out
+}
+
+fn bilinear(img: &[f32], w: u32, h: u32, px: f32, py: f32) -> f32 {
+    let fx = (px - 0.5).clamp(-1.0, w as f32);
+    let fy = (py - 0.5).clamp(-1.0, h as f32);
+    let (x0, y0) = (fx.floor(), fy.floor());
+    let (ax, ay) = (fx - x0, fy - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    let p00 = at(img, w, h, x0, y0);
+    let p10 = at(img, w, h, x0 + 1, y0);
+    let p01 = at(img, w, h, x0, y0 + 1);
+    let p11 = at(img, w, h, x0 + 1, y0 + 1);
+    let top = p00 + (p10 - p00) * ax;
+    let bottom = p01 + (p11 - p01) * ax;
+    top + (bottom - top) * ay
+}
+
+/// `params.iterations` LK warp-and-solve steps of `template` → `target` at one level, starting
+/// from `init`.
+pub fn cpu_lk_level(
+    template: &[f32],
+    target: &[f32],
+    w: u32,
+    h: u32,
+    init: &[[f32; 2]],
+    params: &FlowParams,
+) -> Vec<[f32; 2]> {
+    let weights = window(params.window_radius, params.window_sigma);
+    let n = (w * h) as usize;
+    let mut grad = vec![[0.0f32; 2]; n];
+    let mut products = vec![[0.0f32; 4]; n];
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let gx = 0.5 * (at(template, w, h, x + 1, y) - at(template, w, h, x - 1, y));
+            let gy = 0.5 * (at(template, w, h, x, y + 1) - at(template, w, h, x, y - 1));
+            let i = (y * w as i64 + x) as usize;
+            grad[i] = [gx, gy];
+            products[i] = [gx * gx, gx * gy, gy * gy, 0.0];
+        }
+    }
+    let tensor = blur4(
+        &blur4(&products, w, h, &weights, true),
+        w,
+        h,
+        &weights,
+        false,
+    );
+    let mut flow = init.to_vec();
+    let lambda = params.regularisation;
+    for _ in 0..params.iterations {
+        let mut mismatch = vec![[0.0f32; 4]; n];
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let (px, py) = (x as f32 + 0.5 + flow[i][0], y as f32 + 0.5 + flow[i][1]);
+                let it = bilinear(target, w, h, px, py) - template[i];
+                mismatch[i] = [grad[i][0] * it, grad[i][1] * it, 0.0, 0.0];
+            }
+        }
+        let b = blur4(
+            &blur4(&mismatch, w, h, &weights, true),
+            w,
+            h,
+            &weights,
+            false,
+        );
+        for i in 0..n {
+            let g = tensor[i];
+            let (gxx, gxy, gyy) = (g[0] + lambda, g[1], g[2] + lambda);
+            let det = gxx * gyy - gxy * gxy;
+            let mut du = [
+                -(gyy * b[i][0] - gxy * b[i][1]) / det,
+                -(gxx * b[i][1] - gxy * b[i][0]) / det,
+            ];
+            let len = (du[0] * du[0] + du[1] * du[1]).sqrt();
+            if len > params.max_step {
+                du = [du[0] * params.max_step / len, du[1] * params.max_step / len];
+            }
+            flow[i] = [flow[i][0] + du[0], flow[i][1] + du[1]];
+        }
+    }
+    flow
+}

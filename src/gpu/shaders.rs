@@ -1,0 +1,114 @@
+//! WGSL sources, embedded at compile time so the binary is self-contained, with a tiny
+//! `#import name` that pastes `shaders/shared/name.wgsl` once (vello's convention).
+
+/// Every pass shader (`shaders/*.wgsl`), by file stem.
+pub const PASSES: &[(&str, &str)] = &[
+    (
+        "pyramid_down",
+        include_str!("../../shaders/pyramid_down.wgsl"),
+    ),
+    (
+        "flow_gradients",
+        include_str!("../../shaders/flow_gradients.wgsl"),
+    ),
+    (
+        "flow_window_blur",
+        include_str!("../../shaders/flow_window_blur.wgsl"),
+    ),
+    (
+        "flow_residual",
+        include_str!("../../shaders/flow_residual.wgsl"),
+    ),
+    ("flow_solve", include_str!("../../shaders/flow_solve.wgsl")),
+    (
+        "flow_median",
+        include_str!("../../shaders/flow_median.wgsl"),
+    ),
+    (
+        "flow_upsample",
+        include_str!("../../shaders/flow_upsample.wgsl"),
+    ),
+    (
+        "flow_fb_check",
+        include_str!("../../shaders/flow_fb_check.wgsl"),
+    ),
+    ("flow_fill", include_str!("../../shaders/flow_fill.wgsl")),
+    (
+        "flow_track_points",
+        include_str!("../../shaders/flow_track_points.wgsl"),
+    ),
+];
+
+/// Shared WGSL pulled in by `#import`.
+pub const SHARED: &[(&str, &str)] = &[
+    ("common", include_str!("../../shaders/shared/common.wgsl")),
+    (
+        "flow_params",
+        include_str!("../../shaders/shared/flow_params.wgsl"),
+    ),
+];
+
+/// The source of pass `name` with its imports resolved.
+pub fn load(name: &str) -> Result<String, String> {
+    let (_, src) = PASSES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| format!("no shader named '{name}'"))?;
+    resolve_imports(src, &|import| {
+        SHARED
+            .iter()
+            .find(|(n, _)| *n == import)
+            .map(|(_, s)| s.to_string())
+    })
+}
+
+/// Replaces each `#import NAME` line by the named source, each at most once, recursively.
+pub fn resolve_imports(
+    src: &str,
+    lookup: &dyn Fn(&str) -> Option<String>,
+) -> Result<String, String> {
+    let mut seen = Vec::new();
+    let mut out = String::with_capacity(src.len() * 2);
+    append_resolved(src, lookup, &mut seen, &mut out)?;
+    Ok(out)
+}
+
+fn append_resolved(
+    src: &str,
+    lookup: &dyn Fn(&str) -> Option<String>,
+    seen: &mut Vec<String>,
+    out: &mut String,
+) -> Result<(), String> {
+    for line in src.lines() {
+        if let Some(rest) = line.trim_start().strip_prefix("#import") {
+            let name = rest.trim();
+            if seen.iter().any(|s| s == name) {
+                continue;
+            }
+            seen.push(name.to_string());
+            let body = lookup(name).ok_or_else(|| format!("unknown #import '{name}'"))?;
+            append_resolved(&body, lookup, seen, out)?;
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn imports_are_pasted_once() {
+        let lookup = |n: &str| match n {
+            "a" => Some("fn a() {}".to_string()),
+            "b" => Some("#import a\nfn b() {}".to_string()),
+            _ => None,
+        };
+        let out = resolve_imports("#import b\n#import a\nfn main() {}", &lookup).unwrap();
+        assert_eq!(out, "fn a() {}\nfn b() {}\nfn main() {}\n");
+        assert!(resolve_imports("#import nope", &lookup).is_err());
+    }
+}

@@ -1,0 +1,41 @@
+//! Shared test context: one renderer per test binary, preferring the CPU adapter (lavapipe) so
+//! golden images are compared on the driver that blessed them, and logging which adapter ran.
+#![allow(dead_code)]
+
+use std::sync::OnceLock;
+
+use closeup::{GpuOptions, Renderer};
+
+pub fn renderer() -> &'static Renderer {
+    static RENDERER: OnceLock<Renderer> = OnceLock::new();
+    RENDERER.get_or_init(|| {
+        // Keeps Mesa's Wayland probe quiet on headless machines (see src/main.rs).
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
+        let adapter = std::env::var("CLOSEUP_TEST_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
+        let renderer = Renderer::new(&GpuOptions {
+            adapter: Some(adapter),
+            pipeline_cache: true,
+        })
+        .unwrap_or_else(|e| panic!("test GPU context: {e}"));
+        eprintln!("tests run on adapter: {}", renderer.gpu().info.name);
+        renderer
+    })
+}
+
+/// A deterministic smooth test pattern in [0, 1].
+pub fn pattern(width: u32, height: u32, seed: f32) -> Vec<f32> {
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (fx, fy) = (x as f32, y as f32);
+            let v = 0.5
+                + 0.2 * (fx * 0.21 + seed).sin() * (fy * 0.17 - seed).cos()
+                + 0.15 * ((fx + 2.0 * fy) * 0.05 + seed * 3.0).sin()
+                + 0.1 * ((fx * fx + fy * fy).sqrt() * 0.3).cos();
+            out.push(v.clamp(0.0, 1.0));
+        }
+    }
+    out
+}

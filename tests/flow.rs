@@ -1,0 +1,191 @@
+//! Dense and sparse LK flow: the GPU against the plain-Rust reference, accuracy floors on a small
+//! synthetic two-layer scene, determinism, and bad inputs.
+
+mod common;
+
+use closeup::eval::flow_errors;
+use closeup::flow::reference::cpu_lk_level;
+use closeup::flow::{FlowParams, TrackStatus};
+use closeup::{FlowField, Image, Mask};
+
+/// Texture with structure at several scales and orientations, defined everywhere so it can be
+/// shifted by sub-pixel amounts exactly.
+fn texture(x: f32, y: f32, seed: f32) -> f32 {
+    let mut v = 0.5;
+    let mut amp = 0.18;
+    let mut f = 0.09;
+    for k in 0..5 {
+        let a = seed + k as f32 * 1.7;
+        let (c, s) = (a.cos(), a.sin());
+        v += amp * ((c * x + s * y) * f + a * 3.1).sin() * ((-s * x + c * y) * f * 0.7 + a).cos();
+        amp *= 0.75;
+        f *= 1.6;
+    }
+    v.clamp(0.0, 1.0)
+}
+
+fn grey(w: u32, h: u32, f: impl Fn(f32, f32) -> f32) -> Image {
+    let mut img = Image::filled(w, h, [0.0, 0.0, 0.0, 1.0]);
+    for y in 0..h {
+        for x in 0..w {
+            let v = f(x as f32 + 0.5, y as f32 + 0.5);
+            img.set(x, y, [v, v, v, 1.0]);
+        }
+    }
+    img
+}
+
+/// A background moving by `bg` and a brighter textured square moving by `fg`; exact flow A→B
+/// and the occlusion mask (pixels of A not visible in B).
+fn two_layers(w: u32, h: u32) -> (Image, Image, FlowField, Mask) {
+    let bg = [1.25f32, 0.5];
+    let fg = [-2.0f32, 1.5];
+    let (x0, y0, side) = (w as f32 * 0.3, h as f32 * 0.3, w.min(h) as f32 * 0.4);
+    let inside = |x: f32, y: f32| x >= x0 && x < x0 + side && y >= y0 && y < y0 + side;
+    let at = |x: f32, y: f32, t: f32| {
+        let (fx, fy) = (x - t * fg[0], y - t * fg[1]);
+        if inside(fx, fy) {
+            0.25 + 0.7 * texture(fx, fy, 2.0)
+        } else {
+            0.8 * texture(x - t * bg[0], y - t * bg[1], 0.4)
+        }
+    };
+    let a = grey(w, h, |x, y| at(x, y, 0.0));
+    let b = grey(w, h, |x, y| at(x, y, 1.0));
+    let mut flow = FlowField::zeros(w, h);
+    let mut occ = Mask {
+        width: w,
+        height: h,
+        values: vec![false; (w * h) as usize],
+    };
+    for y in 0..h {
+        for x in 0..w {
+            let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+            let i = (y * w + x) as usize;
+            let on_fg = inside(px, py);
+            let f = if on_fg { fg } else { bg };
+            flow.vectors[i] = f;
+            let (qx, qy) = (px + f[0], py + f[1]);
+            let covered = !on_fg && inside(qx - fg[0], qy - fg[1]);
+            let outside = qx < 0.0 || qy < 0.0 || qx > w as f32 || qy > h as f32;
+            occ.values[i] = covered || outside;
+        }
+    }
+    (a, b, flow, occ)
+}
+
+#[test]
+fn gpu_lk_step_matches_reference() {
+    let r = common::renderer();
+    let (w, h) = (53, 41);
+    let a = grey(w, h, |x, y| texture(x, y, 0.3));
+    let b = grey(w, h, |x, y| texture(x - 0.7, y + 0.4, 0.3));
+    let params = FlowParams {
+        levels: 1,
+        iterations: 3,
+        median: false,
+        smoothing_iterations: 0,
+        ..FlowParams::default()
+    };
+    let out = r.flow(&a, &b, &params).unwrap();
+    let init = vec![[0.0f32; 2]; (w * h) as usize];
+    let reference = cpu_lk_level(&a.luma(), &b.luma(), w, h, &init, &params);
+    let max_err = out
+        .forward
+        .vectors
+        .iter()
+        .zip(&reference)
+        .map(|(g, c)| (g[0] - c[0]).abs().max((g[1] - c[1]).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(max_err <= 0.05, "GPU vs reference LK: max error {max_err} px");
+    // The step really moved the flow towards the truth, so the comparison is not trivial.
+    let mean_u: f32 = reference.iter().map(|f| f[0]).sum::<f32>() / reference.len() as f32;
+    assert!(mean_u > 0.4, "reference flow barely moved: mean u {mean_u}");
+}
+
+#[test]
+fn two_layer_scene_accuracy_floor() {
+    let r = common::renderer();
+    let (a, b, gt, occ) = two_layers(160, 120);
+    let out = r.flow(&a, &b, &FlowParams::default()).unwrap();
+    let e = flow_errors(&out.forward, &gt, Some(&occ));
+    eprintln!("two layers 160x120: AEPE {:.3} px, outliers {:.4}", e.aepe, e.outlier_rate);
+    assert!(e.aepe < 0.5, "AEPE {}", e.aepe);
+    assert!(e.outlier_rate < 0.05, "outliers {}", e.outlier_rate);
+    // Backward flow of this scene: the negated layer motions.
+    let mean_bu: f32 =
+        out.backward.vectors.iter().map(|f| f[0]).sum::<f32>() / out.backward.vectors.len() as f32;
+    assert!(mean_bu < -0.3, "backward flow mean u {mean_bu}");
+    // Most truly occluded pixels fail the forward–backward check.
+    let (mut hit, mut total) = (0, 0);
+    for (o, est) in occ.values.iter().zip(&out.occlusion_forward.values) {
+        if *o {
+            total += 1;
+            hit += usize::from(*est);
+        }
+    }
+    assert!(total > 0 && hit * 3 >= total, "occlusion recall {hit}/{total}");
+}
+
+#[test]
+fn flow_is_bit_identical_across_runs() {
+    let r = common::renderer();
+    let (a, b, _, _) = two_layers(96, 72);
+    let params = FlowParams::default();
+    let one = r.flow(&a, &b, &params).unwrap();
+    let two = r.flow(&a, &b, &params).unwrap();
+    let bits = |f: &FlowField| -> Vec<u32> {
+        f.vectors.iter().flat_map(|v| [v[0].to_bits(), v[1].to_bits()]).collect()
+    };
+    assert_eq!(bits(&one.forward), bits(&two.forward));
+    assert_eq!(bits(&one.backward), bits(&two.backward));
+    let cbits = |c: &[f32]| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(cbits(&one.confidence_forward), cbits(&two.confidence_forward));
+}
+
+#[test]
+fn sparse_tracker_follows_translation() {
+    let r = common::renderer();
+    let (w, h) = (128, 96);
+    let a = grey(w, h, |x, y| texture(x, y, 1.1));
+    let b = grey(w, h, |x, y| texture(x - 3.25, y - 1.5, 1.1));
+    let mut points = Vec::new();
+    for j in 1..6 {
+        for i in 1..8 {
+            points.push([i as f32 * 16.0, j as f32 * 16.0]);
+        }
+    }
+    // One point beyond the right edge after the motion, and one far outside.
+    points.push([126.0, 50.0]);
+    let tracked = r
+        .track_points(&a, &b, &points, &FlowParams::default())
+        .unwrap();
+    assert_eq!(tracked.len(), points.len());
+    let mut good = 0;
+    for (p, t) in points.iter().zip(&tracked) {
+        if t.status == TrackStatus::Tracked {
+            let (dx, dy) = (t.position[0] - p[0] - 3.25, t.position[1] - p[1] - 1.5);
+            assert!((dx * dx + dy * dy).sqrt() < 0.1, "{p:?} → {:?}", t.position);
+            good += 1;
+        }
+    }
+    assert!(good >= 30, "only {good} of {} tracked", points.len());
+    assert_ne!(tracked.last().unwrap().status, TrackStatus::Tracked);
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let r = common::renderer();
+    let a = Image::filled(32, 32, [0.5; 4]);
+    let b = Image::filled(33, 32, [0.5; 4]);
+    let e = r.flow(&a, &b, &FlowParams::default()).unwrap_err();
+    assert!(e.to_string().contains("differ in size"), "{e}");
+    let tiny = Image::filled(15, 40, [0.5; 4]);
+    let e = r.flow(&tiny, &tiny, &FlowParams::default()).unwrap_err();
+    assert!(e.to_string().contains("too small"), "{e}");
+    let bad = FlowParams {
+        window_sigma: f32::NAN,
+        ..FlowParams::default()
+    };
+    assert!(r.flow(&a, &a, &bad).is_err());
+}
