@@ -13,11 +13,36 @@ use std::path::Path;
 use closeup::eval::flow_errors;
 use closeup::flow::FlowParams;
 use closeup::scene::{render_scene, scene_names};
-use closeup::{io, GpuOptions, Renderer};
+use closeup::{io, FlowField, GpuOptions, Image, Mask, Renderer};
 
 fn size_arg(s: Option<&String>, default: (u32, u32)) -> (u32, u32) {
     s.map(|s| io::parse_size(s).expect("size WxH"))
         .unwrap_or(default)
+}
+
+struct Gt {
+    flow_01: FlowField,
+    flow_10: FlowField,
+    occ_01: Mask,
+    occ_10: Mask,
+}
+
+type Cached = (Image, Image, FlowField, FlowField, Mask, Mask);
+
+/// The scene as written by an earlier run (views as 8-bit PNG, exactly what DIS reads too).
+fn load_cached(folder: &Path, w: u32, h: u32) -> Option<Cached> {
+    let a = io::read_image(folder.join("view_0.png")).ok()?;
+    if (a.width, a.height) != (w, h) {
+        return None;
+    }
+    Some((
+        a,
+        io::read_image(folder.join("view_1.png")).ok()?,
+        io::read_flo(folder.join("gt_01.flo")).ok()?,
+        io::read_flo(folder.join("gt_10.flo")).ok()?,
+        io::read_mask_png(folder.join("occ_01.png")).ok()?,
+        io::read_mask_png(folder.join("occ_10.png")).ok()?,
+    ))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -37,12 +62,26 @@ fn main() -> anyhow::Result<()> {
                 "scene", "ours 01", "ours 10", "DIS 01", "DIS 10"
             );
             for name in scene_names() {
-                let scene = render_scene(name, w, h)?;
-                let (a, b) = (scene.view(0.0).unwrap(), scene.view(1.0).unwrap());
                 let folder = dir.join(name);
-                std::fs::create_dir_all(&folder)?;
-                io::write_png(folder.join("view_0.png"), a)?;
-                io::write_png(folder.join("view_1.png"), b)?;
+                let cached = load_cached(&folder, w, h);
+                let (a, b, gt01, gt10, occ01, occ10) = match cached {
+                    Some(c) => c,
+                    None => {
+                        // Rendering is slow (supersampled ray casting), so the scene is kept.
+                        let s = render_scene(name, w, h)?;
+                        std::fs::create_dir_all(&folder)?;
+                        let (a, b) = (s.view(0.0).unwrap().clone(), s.view(1.0).unwrap().clone());
+                        io::write_png(folder.join("view_0.png"), &a)?;
+                        io::write_png(folder.join("view_1.png"), &b)?;
+                        io::write_flo(folder.join("gt_01.flo"), &s.flow_01)?;
+                        io::write_flo(folder.join("gt_10.flo"), &s.flow_10)?;
+                        io::write_mask_png(folder.join("occ_01.png"), &s.occ_01)?;
+                        io::write_mask_png(folder.join("occ_10.png"), &s.occ_10)?;
+                        load_cached(&folder, w, h).expect("just written")
+                    }
+                };
+                let (a, b) = (&a, &b);
+                let scene = Gt { flow_01: gt01, flow_10: gt10, occ_01: occ01, occ_10: occ10 };
                 let out = renderer.flow(a, b, &params)?;
                 io::write_flo(folder.join("ours_01.flo"), &out.forward)?;
                 io::write_flo(folder.join("ours_10.flo"), &out.backward)?;

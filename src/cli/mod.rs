@@ -1,5 +1,6 @@
 //! Argument parsing and the subcommands.
 
+mod demo_cmd;
 mod eval_cmd;
 mod flow_cmd;
 mod info;
@@ -67,6 +68,8 @@ pub enum Command {
     Scene(scene_cmd::SceneArgs),
     /// Score the pipeline and the baselines on a scene folder.
     Eval(eval_cmd::EvalArgs),
+    /// The main job on the bundled assets: figures, scores and timings.
+    Demo(demo_cmd::DemoArgs),
     /// Optical flow both ways (pyramid Lucas-Kanade on the GPU), confidence and visualisation.
     Flow(flow_cmd::FlowArgs),
 }
@@ -76,6 +79,7 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Info(args) => info::run(&cli.global, args),
         Command::Scene(args) => scene_cmd::run(&cli.global, args),
         Command::Eval(args) => eval_cmd::run(&cli.global, args),
+        Command::Demo(args) => demo_cmd::run(&cli.global, args),
         Command::Flow(args) => flow_cmd::run(&cli.global, args),
     }
 }

@@ -2,6 +2,8 @@
 //! golden images are compared on the driver that blessed them, and logging which adapter ran.
 #![allow(dead_code)]
 
+pub mod golden;
+
 use std::sync::OnceLock;
 
 use closeup::{GpuOptions, Renderer};
