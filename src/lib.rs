@@ -2,6 +2,7 @@
 //! on the GPU (WGSL compute passes driven by wgpu).
 //!
 //! The [`Renderer`] is the product; the `closeup` binary is a thin layer over it.
+pub mod align;
 pub mod error;
 pub mod eval;
 pub mod flow;
@@ -11,7 +12,9 @@ pub mod io;
 pub mod passes;
 pub mod render;
 pub mod scene;
+pub mod sequence;
 pub mod types;
+pub mod views;
 
 pub use error::{Error, Result};
 pub use gpu::{Gpu, GpuError, GpuOptions};
