@@ -1,5 +1,7 @@
 // Forward–backward consistency: e = |F(p) + G(p + F(p))| with G bilinear; confidence
 // exp(−(e/threshold)²) in [0, 1], and 0 where p + F(p) leaves the image (nothing to match there).
+// Where `count` is 1 the confidence is also scaled by the window's texture, λmin / (λmin + τ):
+// in a flat area both directions agree on a wrong answer, so consistency alone is not trust.
 #import common
 #import flow_params
 
@@ -7,6 +9,7 @@
 @group(0) @binding(1) var<storage, read> forward: array<vec2<f32>>;
 @group(0) @binding(2) var<storage, read> backward: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> confidence: array<f32>;
+@group(0) @binding(4) var<storage, read> tensor: array<vec4<f32>>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -34,5 +37,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let top = p00 + (p10 - p00) * a.x;
     let bottom = p01 + (p11 - p01) * a.x;
     let e = length(f + top + (bottom - top) * a.y) / params.fb_threshold;
-    confidence[i] = exp(-e * e);
+    var texture = 1.0;
+    if params.count == 1u {
+        let g = tensor[i];
+        let half_tr = 0.5 * (g.x + g.z);
+        let d = 0.5 * (g.x - g.z);
+        let min_eig = max(half_tr - sqrt(d * d + g.y * g.y), 0.0);
+        texture = min_eig / (min_eig + params.min_eigen);
+    }
+    confidence[i] = exp(-e * e) * texture;
 }

@@ -17,7 +17,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let r = i32(params.radius);
     var b = vec2<f32>(0.0);
     for (var k = -r; k <= r; k++) {
-        let wk = window_weight(k, params.radius, params.sigma);
+        let wk = window_weight(k);
         b += wk * mismatch_h[clamp_xy(i32(id.x), i32(id.y) + k, params.width, params.height)].xy;
     }
     let i = id.y * params.width + id.x;

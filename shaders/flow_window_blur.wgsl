@@ -15,7 +15,7 @@ fn horizontal(@builtin(global_invocation_id) id: vec3<u32>) {
     let r = i32(params.radius);
     var sum = vec4<f32>(0.0);
     for (var k = -r; k <= r; k++) {
-        let wk = window_weight(k, params.radius, params.sigma);
+        let wk = window_weight(k);
         sum += wk * src[clamp_xy(i32(id.x) + k, i32(id.y), params.width, params.height)];
     }
     dst[id.y * params.width + id.x] = sum;
@@ -29,7 +29,7 @@ fn vertical(@builtin(global_invocation_id) id: vec3<u32>) {
     let r = i32(params.radius);
     var sum = vec4<f32>(0.0);
     for (var k = -r; k <= r; k++) {
-        let wk = window_weight(k, params.radius, params.sigma);
+        let wk = window_weight(k);
         sum += wk * src[clamp_xy(i32(id.x), i32(id.y) + k, params.width, params.height)];
     }
     dst[id.y * params.width + id.x] = sum;

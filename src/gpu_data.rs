@@ -45,5 +45,99 @@ pub struct FlowLevelParams {
     /// Sparse tracker: smallest eigenvalue of the window's gradient matrix that still tracks.
     pub min_eigen: f32,
     pub _pad1: f32,
+    /// 1-D LK window weights by |offset| 0..=16, normalised over the window.
+    pub window: [[f32; 4]; 5],
+    /// 1-D spatial weights of the fill by |offset| 0..=8.
+    pub fill_window: [[f32; 4]; 3],
 }
-const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 64);
+const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 192);
+
+/// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ColourParams {
+    pub width: u32,
+    pub height: u32,
+    pub bins: u32,
+    /// Pixels counted by one workgroup.
+    pub per_group: u32,
+}
+const _: () = assert!(std::mem::size_of::<ColourParams>() == 16);
+
+/// Keep in sync with `LutParams` in shaders/colour_apply_lut.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct LutParams {
+    pub width: u32,
+    pub height: u32,
+    pub entries: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<LutParams>() == 16);
+
+/// Keep in sync with `CornerParams` in shaders/register_corners.wgsl and
+/// shaders/register_cell_best.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct CornerParams {
+    pub width: u32,
+    pub height: u32,
+    pub radius: u32,
+    pub margin: u32,
+    pub cell: u32,
+    pub cells_x: u32,
+    pub cells_y: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<CornerParams>() == 32);
+
+/// Keep in sync with `WarpParams` in shaders/register_warp.wgsl. `h` is row-major.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct WarpParams {
+    pub width: u32,
+    pub height: u32,
+    pub src_width: u32,
+    pub src_height: u32,
+    pub h: [f32; 9],
+    pub _pad: [f32; 3],
+}
+const _: () = assert!(std::mem::size_of::<WarpParams>() == 64);
+
+/// Keep in sync with `ViewPassParams` in shaders/shared/view_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ViewPassParams {
+    pub width: u32,
+    pub height: u32,
+    pub use_a: u32,
+    pub use_b: u32,
+    pub scale_a: f32,
+    pub scale_b: f32,
+    pub weight_a: f32,
+    pub weight_b: f32,
+    pub tol_abs: f32,
+    pub tol_rel: f32,
+    pub depth_min_weight: f32,
+    pub vis_abs: f32,
+    pub vis_rel: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
+}
+const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 64);
+
+/// Keep in sync with `HoleLevelParams` in shaders/shared/hole_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct HoleLevelParams {
+    pub fine_width: u32,
+    pub fine_height: u32,
+    pub coarse_width: u32,
+    pub coarse_height: u32,
+    pub background_sigma: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
+}
+const _: () = assert!(std::mem::size_of::<HoleLevelParams>() == 32);

@@ -10,6 +10,7 @@ pub mod gpu;
 pub mod gpu_data;
 pub mod io;
 pub mod passes;
+pub mod pipeline;
 pub mod render;
 pub mod scene;
 pub mod sequence;

@@ -17,14 +17,19 @@ struct FlowLevelParams {
     fill_sigma: f32,
     min_eigen: f32,
     _pad1: f32,
+    // Normalised 1-D Gaussian of the LK window by |offset| (0..=16), and the fill's spatial
+    // Gaussian by |offset| (0..=8): computed once on the host, since `exp` per tap per pixel
+    // dominated the whole pipeline on lavapipe.
+    window: array<vec4<f32>, 5>,
+    fill_window: array<vec4<f32>, 3>,
 }
 
-// Normalised Gaussian weight of offset k for a window of `radius` taps each side. Normalising
-// makes `lambda` a per-pixel regulariser independent of the window size.
-fn window_weight(k: i32, radius: u32, sigma: f32) -> f32 {
-    var total = 0.0;
-    for (var j = -i32(radius); j <= i32(radius); j++) {
-        total += exp(-f32(j * j) / (2.0 * sigma * sigma));
-    }
-    return exp(-f32(k * k) / (2.0 * sigma * sigma)) / total;
+fn window_weight(k: i32) -> f32 {
+    let a = u32(abs(k));
+    return params.window[a / 4u][a % 4u];
+}
+
+fn fill_weight(k: i32) -> f32 {
+    let a = u32(abs(k));
+    return params.fill_window[a / 4u][a % 4u];
 }

@@ -4,7 +4,9 @@ mod demo_cmd;
 mod eval_cmd;
 mod flow_cmd;
 mod info;
+mod interpolate_cmd;
 mod scene_cmd;
+mod sequence_cmd;
 
 use clap::{Args, Parser, Subcommand};
 
@@ -68,10 +70,14 @@ pub enum Command {
     Scene(scene_cmd::SceneArgs),
     /// Score the pipeline and the baselines on a scene folder.
     Eval(eval_cmd::EvalArgs),
+    /// Offline frame generation: N−1 interpolated frames between consecutive frames.
+    Sequence(sequence_cmd::SequenceArgs),
     /// The main job on the bundled assets: figures, scores and timings.
     Demo(demo_cmd::DemoArgs),
     /// Optical flow both ways (pyramid Lucas-Kanade on the GPU), confidence and visualisation.
     Flow(flow_cmd::FlowArgs),
+    /// Virtual views at t between (or beyond) the two photographs (the paper's Fig. 4).
+    Interpolate(interpolate_cmd::InterpolateArgs),
 }
 
 pub fn run(cli: Cli) -> CliResult {
@@ -80,6 +86,8 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Scene(args) => scene_cmd::run(&cli.global, args),
         Command::Eval(args) => eval_cmd::run(&cli.global, args),
         Command::Demo(args) => demo_cmd::run(&cli.global, args),
+        Command::Sequence(args) => sequence_cmd::run(&cli.global, args),
         Command::Flow(args) => flow_cmd::run(&cli.global, args),
+        Command::Interpolate(args) => interpolate_cmd::run(&cli.global, args),
     }
 }

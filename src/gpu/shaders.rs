@@ -37,6 +37,42 @@ pub const PASSES: &[(&str, &str)] = &[
         "flow_track_points",
         include_str!("../../shaders/flow_track_points.wgsl"),
     ),
+    (
+        "colour_histogram",
+        include_str!("../../shaders/colour_histogram.wgsl"),
+    ),
+    (
+        "colour_apply_lut",
+        include_str!("../../shaders/colour_apply_lut.wgsl"),
+    ),
+    (
+        "register_corners",
+        include_str!("../../shaders/register_corners.wgsl"),
+    ),
+    (
+        "register_cell_best",
+        include_str!("../../shaders/register_cell_best.wgsl"),
+    ),
+    (
+        "register_warp",
+        include_str!("../../shaders/register_warp.wgsl"),
+    ),
+    ("splat_keys", include_str!("../../shaders/splat_keys.wgsl")),
+    (
+        "splat_depth",
+        include_str!("../../shaders/splat_depth.wgsl"),
+    ),
+    (
+        "splat_accumulate",
+        include_str!("../../shaders/splat_accumulate.wgsl"),
+    ),
+    ("fuse_views", include_str!("../../shaders/fuse_views.wgsl")),
+    (
+        "fuse_colour_transfer",
+        include_str!("../../shaders/fuse_colour_transfer.wgsl"),
+    ),
+    ("holes_down", include_str!("../../shaders/holes_down.wgsl")),
+    ("holes_up", include_str!("../../shaders/holes_up.wgsl")),
 ];
 
 /// Shared WGSL pulled in by `#import`.
@@ -45,6 +81,14 @@ pub const SHARED: &[(&str, &str)] = &[
     (
         "flow_params",
         include_str!("../../shaders/shared/flow_params.wgsl"),
+    ),
+    (
+        "view_params",
+        include_str!("../../shaders/shared/view_params.wgsl"),
+    ),
+    (
+        "hole_params",
+        include_str!("../../shaders/shared/hole_params.wgsl"),
     ),
 ];
 

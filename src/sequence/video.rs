@@ -98,7 +98,9 @@ pub fn decode(
     let mut child = Command::new("ffmpeg")
         .args(["-v", "error", "-nostdin", "-i"])
         .arg(path)
-        .args(["-f", "rawvideo", "-pix_fmt", "rgba", "-"])
+        // Passthrough timing: the default constant-rate mode duplicates frames to fill a stream
+        // whose timestamps do not start at zero, which would break frame-count parity.
+        .args(["-vsync", "0", "-f", "rawvideo", "-pix_fmt", "rgba", "-"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

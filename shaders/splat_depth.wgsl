@@ -1,0 +1,45 @@
+// Depth test of the forward splats: A's pixels at p + scale_a·F_AB(p) and B's at
+// p + scale_b·F_BA(p) write their key with atomicMax into one shared z-buffer over their bilinear
+// footprint. Only footprint pixels with at least `depth_min_weight` enter the test, so the thin
+// tails of a foreground surface do not claim background pixels beside it.
+#import view_params
+
+@group(0) @binding(0) var<uniform> params: ViewPassParams;
+@group(0) @binding(1) var<storage, read> flow_ab: array<vec2<f32>>;
+@group(0) @binding(2) var<storage, read> flow_ba: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> keys: array<u32>;
+@group(0) @binding(4) var<storage, read_write> depth: array<atomic<u32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let w = params.width;
+    let h = params.height;
+    if id.x >= w || id.y >= h || id.z > 1u {
+        return;
+    }
+    let i = id.y * w + id.x;
+    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    if id.z == 0u {
+        if params.use_a == 0u {
+            return;
+        }
+        pos += params.scale_a * flow_ab[i];
+    } else {
+        if params.use_b == 0u {
+            return;
+        }
+        pos += params.scale_b * flow_ba[i];
+    }
+    if !on_canvas(pos, w, h) {
+        return;
+    }
+    let key = keys[id.z * w * h + i];
+    let fp = footprint(pos);
+    for (var k = 0u; k < 4u; k++) {
+        let j = footprint_index(fp, k, w, h);
+        let wt = footprint_weight(fp, k);
+        if j >= 0 && wt > 0.0 && wt >= params.depth_min_weight {
+            atomicMax(&depth[u32(j)], key);
+        }
+    }
+}

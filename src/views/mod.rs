@@ -1,0 +1,632 @@
+//! Virtual views at any t by forward splatting with scaled flow (DESIGN §2.4, §2.5; the paper's
+//! §3 and Fig. 4).
+//!
+//! Per image pair, one pass gives every source pixel of A and B a depth key (visible in the
+//! other image, parallax, confidence). Per t: A's pixels splat to `p + t·F_AB(p)` and B's to
+//! `p + (1 − t)·F_BA(p)`; a depth pass resolves one shared z-buffer with `atomicMax`, an
+//! accumulation pass sums colour·weight of the splats near the winning surface in fixed point
+//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t`, coverage and confidence, and a
+//! background-biased push-pull pyramid fills the disocclusions. Integer atomics only, so the
+//! output is bit-identical run to run.
+//!
+//! The GPU-resident core is [`ViewPasses::record`]; [`Renderer::views_from_flow`] and
+//! [`Renderer::interpolate`] are host-side conveniences over it.
+
+pub mod reference;
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::{Error, Result};
+use crate::flow::FlowParams;
+use crate::gpu::{groups, Gpu, GpuError};
+use crate::gpu_data::{HoleLevelParams, ViewPassParams};
+use crate::render::{PassSet, Renderer};
+use crate::types::{FlowField, Image};
+
+/// Extrapolation range accepted for t.
+pub const T_MIN: f32 = -0.5;
+pub const T_MAX: f32 = 1.5;
+
+/// Fixed-point scale of the accumulators (keep in sync with `ACCUM_SCALE` in
+/// shaders/shared/view_params.wgsl).
+pub const ACCUM_SCALE: f32 = 16384.0;
+/// u32s per target pixel in the accumulator: per image r, g, b, a, confidence, weight.
+pub const ACCUM_STRIDE: usize = 12;
+
+/// Parameters of the splatting, fusion and hole filling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewParams {
+    /// A splat joins the surface that won a pixel when its parallax is within
+    /// `max(tolerance_px, tolerance_rel · winner's parallax)` behind it.
+    pub tolerance_px: f32,
+    pub tolerance_rel: f32,
+    /// Smallest bilinear weight with which a splat enters the depth test (it may still add its
+    /// colour when it is not behind the winner); trims foreground tails.
+    pub depth_min_weight: f32,
+    /// Forward–backward error (px) up to which a source pixel counts as visible in the other
+    /// image: `visibility_px + visibility_rel · |F|`.
+    pub visibility_px: f32,
+    pub visibility_rel: f32,
+    /// Parallax (px) over which the hole filling's preference for the farther surface decays
+    /// by 1/e.
+    pub background_sigma: f32,
+}
+
+impl Default for ViewParams {
+    fn default() -> Self {
+        Self {
+            tolerance_px: 1.0,
+            tolerance_rel: 0.1,
+            depth_min_weight: 0.2,
+            visibility_px: 1.0,
+            visibility_rel: 0.05,
+            background_sigma: 1.0,
+        }
+    }
+}
+
+impl ViewParams {
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: &str| Err(Error::Invalid(format!("view parameters: {m}")));
+        let non_negative = [
+            ("tolerance px", self.tolerance_px),
+            ("tolerance rel", self.tolerance_rel),
+            ("visibility px", self.visibility_px),
+            ("visibility rel", self.visibility_rel),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(&format!("{name} must be a non-negative number"));
+            }
+        }
+        if !(self.depth_min_weight.is_finite() && (0.0..=1.0).contains(&self.depth_min_weight)) {
+            return bad("depth min weight must be in [0, 1]");
+        }
+        if !(self.background_sigma.is_finite() && self.background_sigma > 0.0) {
+            return bad("background sigma must be a positive number");
+        }
+        Ok(())
+    }
+
+    /// The per-t uniform block shared by the view shaders.
+    pub fn gpu_params(&self, width: u32, height: u32, t: f32) -> ViewPassParams {
+        let (weight_a, weight_b) = fusion_weights(t);
+        ViewPassParams {
+            width,
+            height,
+            use_a: (weight_a > 0.0) as u32,
+            use_b: (weight_b > 0.0) as u32,
+            scale_a: t,
+            scale_b: 1.0 - t,
+            weight_a,
+            weight_b,
+            tol_abs: self.tolerance_px,
+            tol_rel: self.tolerance_rel,
+            depth_min_weight: self.depth_min_weight,
+            vis_abs: self.visibility_px,
+            vis_rel: self.visibility_rel,
+            ..Default::default()
+        }
+    }
+}
+
+/// Fusion weights of A and B at t: `1 − t` and `t`, clamped to [0, 1] so that beyond the pair
+/// (extrapolation) only the nearer image is splatted and t = 0 / t = 1 use A / B alone.
+pub fn fusion_weights(t: f32) -> (f32, f32) {
+    ((1.0 - t).clamp(0.0, 1.0), t.clamp(0.0, 1.0))
+}
+
+/// Checks that t is a number in [`T_MIN`, `T_MAX`].
+pub fn check_t(t: f32) -> Result<()> {
+    if !(t.is_finite() && (T_MIN..=T_MAX).contains(&t)) {
+        return Err(Error::Invalid(format!(
+            "t = {t} is outside [{T_MIN}, {T_MAX}]"
+        )));
+    }
+    Ok(())
+}
+
+/// Sizes of the hole-filling pyramid, finest first: halve (rounding up, so every fine cell has
+/// a parent) down to 1×1.
+pub fn hole_level_sizes(width: u32, height: u32) -> Vec<(u32, u32)> {
+    let mut sizes = vec![(width, height)];
+    while let Some(&(w, h)) = sizes.last() {
+        if w <= 1 && h <= 1 {
+            break;
+        }
+        sizes.push((w.div_ceil(2), h.div_ceil(2)));
+    }
+    sizes
+}
+
+/// The GPU buffers one view set reads, all `width × height` row-major: images as
+/// `array<vec4<f32>>`, flows as `array<vec2<f32>>`, confidences as `array<f32>` in [0, 1].
+pub struct ViewInputs<'a> {
+    pub image_a: &'a wgpu::Buffer,
+    pub image_b: &'a wgpu::Buffer,
+    pub flow_ab: &'a wgpu::Buffer,
+    pub flow_ba: &'a wgpu::Buffer,
+    pub conf_ab: &'a wgpu::Buffer,
+    pub conf_ba: &'a wgpu::Buffer,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Scratch of one size, reused across calls (every view starts by clearing what it reads).
+struct ViewResources {
+    keys: wgpu::Buffer,
+    depth: wgpu::Buffer,
+    accum: wgpu::Buffer,
+    /// Per hole-pyramid level: colour (vec4) and (coverage, parallax) (vec2); level 0 is the
+    /// fused view.
+    colour: Vec<wgpu::Buffer>,
+    aux: Vec<wgpu::Buffer>,
+    sizes: Vec<(u32, u32)>,
+    /// Per level l ≥ 1: the bind groups of the step from l − 1 down to l and from l up to l − 1.
+    down: Vec<wgpu::BindGroup>,
+    up: Vec<wgpu::BindGroup>,
+    /// The same pyramid for the B − A colour difference of the colour transfer.
+    diff: Pyramid,
+    /// Per pixel: t minus the fused colour's share of B, where only one image covers it.
+    transfer: wgpu::Buffer,
+}
+
+/// One push-pull pyramid: per level colour (vec4) and (coverage, parallax) (vec2), and per level
+/// l ≥ 1 the bind groups of the steps down to l and up from l.
+struct Pyramid {
+    colour: Vec<wgpu::Buffer>,
+    aux: Vec<wgpu::Buffer>,
+    down: Vec<wgpu::BindGroup>,
+    up: Vec<wgpu::BindGroup>,
+}
+
+/// A pooled size and its scratch.
+type PoolEntry = ((u32, u32), Arc<ViewResources>);
+
+/// Sizes kept in the pool: a CLI run uses one, a sequence one or two.
+const POOL_SIZE: usize = 3;
+
+/// The pipelines of the view passes, created once per renderer, and a pool of per-size scratch.
+pub struct ViewPasses {
+    keys: wgpu::ComputePipeline,
+    depth: wgpu::ComputePipeline,
+    accumulate: wgpu::ComputePipeline,
+    fuse: wgpu::ComputePipeline,
+    transfer: wgpu::ComputePipeline,
+    holes_down: wgpu::ComputePipeline,
+    holes_up: wgpu::ComputePipeline,
+    pool: Mutex<Vec<PoolEntry>>,
+}
+
+impl PassSet for ViewPasses {
+    fn create(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
+        Ok(Self {
+            keys: gpu.compute_pipeline("splat_keys", "main")?,
+            depth: gpu.compute_pipeline("splat_depth", "main")?,
+            accumulate: gpu.compute_pipeline("splat_accumulate", "main")?,
+            fuse: gpu.compute_pipeline("fuse_views", "main")?,
+            transfer: gpu.compute_pipeline("fuse_colour_transfer", "main")?,
+            holes_down: gpu.compute_pipeline("holes_down", "main")?,
+            holes_up: gpu.compute_pipeline("holes_up", "main")?,
+            pool: Mutex::new(Vec::new()),
+        })
+    }
+}
+
+impl ViewPasses {
+    fn pyramid(&self, gpu: &Gpu, label: &str, sizes: &[(u32, u32)], sigma: f32) -> Pyramid {
+        let mut colour = Vec::with_capacity(sizes.len());
+        let mut aux = Vec::with_capacity(sizes.len());
+        for (l, &(w, h)) in sizes.iter().enumerate() {
+            let m = w as u64 * h as u64;
+            colour.push(gpu.storage_buffer(&format!("views {label} colour {l}"), m * 16));
+            aux.push(gpu.storage_buffer(&format!("views {label} aux {l}"), m * 8));
+        }
+        let mut down = Vec::new();
+        let mut up = Vec::new();
+        for l in 1..sizes.len() {
+            let (fw, fh) = sizes[l - 1];
+            let (cw, ch) = sizes[l];
+            let params = gpu.uniform_buffer(
+                &format!("views {label} params {l}"),
+                &HoleLevelParams {
+                    fine_width: fw,
+                    fine_height: fh,
+                    coarse_width: cw,
+                    coarse_height: ch,
+                    background_sigma: sigma,
+                    ..Default::default()
+                },
+            );
+            down.push(gpu.bind_buffers(
+                &format!("holes_down {label} {l}"),
+                &self.holes_down,
+                &[&params, &colour[l - 1], &aux[l - 1], &colour[l], &aux[l]],
+            ));
+            up.push(gpu.bind_buffers(
+                &format!("holes_up {label} {l}"),
+                &self.holes_up,
+                &[&params, &colour[l], &aux[l], &colour[l - 1], &aux[l - 1]],
+            ));
+        }
+        Pyramid {
+            colour,
+            aux,
+            down,
+            up,
+        }
+    }
+
+    fn resources(&self, gpu: &Gpu, width: u32, height: u32, sigma: f32) -> Arc<ViewResources> {
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((_, r)) = pool.iter().find(|(k, _)| *k == (width, height)) {
+            return Arc::clone(r);
+        }
+        let n = width as u64 * height as u64;
+        let sizes = hole_level_sizes(width, height);
+        let holes = self.pyramid(gpu, "holes", &sizes, sigma);
+        let diff = self.pyramid(gpu, "colour transfer", &sizes, sigma);
+        let r = Arc::new(ViewResources {
+            keys: gpu.storage_buffer("views keys", n * 2 * 4),
+            depth: gpu.storage_buffer("views depth", n * 4),
+            accum: gpu.storage_buffer("views accum", n * ACCUM_STRIDE as u64 * 4),
+            colour: holes.colour,
+            aux: holes.aux,
+            sizes,
+            down: holes.down,
+            up: holes.up,
+            diff,
+            transfer: gpu.storage_buffer("views colour transfer", n * 4),
+        });
+        if pool.len() >= POOL_SIZE {
+            pool.remove(0);
+        }
+        pool.push(((width, height), Arc::clone(&r)));
+        r
+    }
+
+    fn record_push_pull(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        sizes: &[(u32, u32)],
+        down: &[wgpu::BindGroup],
+        up: &[wgpu::BindGroup],
+    ) {
+        pass.set_pipeline(&self.holes_down);
+        for (l, bind) in down.iter().enumerate() {
+            let (cw, ch) = sizes[l + 1];
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(groups(cw, 8), groups(ch, 8), 1);
+        }
+        pass.set_pipeline(&self.holes_up);
+        for (l, bind) in up.iter().enumerate().rev() {
+            let (fw, fh) = sizes[l];
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(groups(fw, 8), groups(fh, 8), 1);
+        }
+    }
+
+    /// Records the views at every `ts[k]` into `outputs[k]` (`array<vec4<f32>>`, `width ×
+    /// height`), reading only GPU buffers: nothing is read back, so a caller can chain this after
+    /// its own flow passes in the same encoder.
+    pub fn record(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &ViewInputs<'_>,
+        ts: &[f32],
+        params: &ViewParams,
+        outputs: &[&wgpu::Buffer],
+    ) -> Result<()> {
+        params.validate()?;
+        if ts.len() != outputs.len() {
+            return Err(Error::Invalid(format!(
+                "{} values of t but {} output buffers",
+                ts.len(),
+                outputs.len()
+            )));
+        }
+        for &t in ts {
+            check_t(t)?;
+        }
+        let (w, h) = (inputs.width, inputs.height);
+        gpu.check_size(w, h, ACCUM_STRIDE as u64 * 4)?;
+        let n = w as u64 * h as u64;
+        let need = [
+            ("image A", inputs.image_a, 16),
+            ("image B", inputs.image_b, 16),
+            ("flow A→B", inputs.flow_ab, 8),
+            ("flow B→A", inputs.flow_ba, 8),
+            ("confidence A→B", inputs.conf_ab, 4),
+            ("confidence B→A", inputs.conf_ba, 4),
+        ];
+        for (name, buf, bytes) in need.iter().copied() {
+            if buf.size() < n * bytes {
+                return Err(Error::Invalid(format!(
+                    "view input buffer '{name}' holds {} bytes, {w}x{h} needs {}",
+                    buf.size(),
+                    n * bytes
+                )));
+            }
+        }
+        for out in outputs {
+            if out.size() < n * 16 {
+                return Err(Error::Invalid(format!(
+                    "view output buffer holds {} bytes, {w}x{h} needs {}",
+                    out.size(),
+                    n * 16
+                )));
+            }
+        }
+        let r = self.resources(gpu, w, h, params.background_sigma);
+        let (gx, gy) = (groups(w, 8), groups(h, 8));
+
+        let pair_params = gpu.uniform_buffer("splat_keys params", &params.gpu_params(w, h, 0.5));
+        let keys_bind = gpu.bind_buffers(
+            "splat_keys",
+            &self.keys,
+            &[
+                &pair_params,
+                inputs.flow_ab,
+                inputs.flow_ba,
+                inputs.conf_ab,
+                inputs.conf_ba,
+                &r.keys,
+            ],
+        );
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("splat_keys"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.keys);
+            pass.set_bind_group(0, &keys_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 2);
+        }
+
+        for (&t, out) in ts.iter().zip(outputs) {
+            let u = gpu.uniform_buffer("views params", &params.gpu_params(w, h, t));
+            let depth_bind = gpu.bind_buffers(
+                "splat_depth",
+                &self.depth,
+                &[&u, inputs.flow_ab, inputs.flow_ba, &r.keys, &r.depth],
+            );
+            let accum_bind = gpu.bind_buffers(
+                "splat_accumulate",
+                &self.accumulate,
+                &[
+                    &u,
+                    inputs.image_a,
+                    inputs.image_b,
+                    inputs.flow_ab,
+                    inputs.flow_ba,
+                    &r.keys,
+                    &r.depth,
+                    &r.accum,
+                ],
+            );
+            let fuse_bind = gpu.bind_buffers(
+                "fuse_views",
+                &self.fuse,
+                &[
+                    &u,
+                    &r.depth,
+                    &r.accum,
+                    &r.colour[0],
+                    &r.aux[0],
+                    &r.diff.colour[0],
+                    &r.diff.aux[0],
+                    &r.transfer,
+                ],
+            );
+            let transfer_bind = gpu.bind_buffers(
+                "fuse_colour_transfer",
+                &self.transfer,
+                &[&u, &r.diff.colour[0], &r.transfer, &r.colour[0]],
+            );
+            encoder.clear_buffer(&r.depth, 0, None);
+            encoder.clear_buffer(&r.accum, 0, None);
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("views"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.depth);
+            pass.set_bind_group(0, &depth_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 2);
+            pass.set_pipeline(&self.accumulate);
+            pass.set_bind_group(0, &accum_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 2);
+            pass.set_pipeline(&self.fuse);
+            pass.set_bind_group(0, &fuse_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+            self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
+            pass.set_pipeline(&self.transfer);
+            pass.set_bind_group(0, &transfer_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+            self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
+            drop(pass);
+            encoder.copy_buffer_to_buffer(&r.colour[0], 0, out, 0, n * 16);
+        }
+        Ok(())
+    }
+}
+
+fn check_views_input(
+    a: &Image,
+    b: &Image,
+    flow_ab: &FlowField,
+    flow_ba: &FlowField,
+    conf_ab: Option<&[f32]>,
+    conf_ba: Option<&[f32]>,
+    ts: &[f32],
+) -> Result<()> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::Invalid(format!(
+            "images differ in size: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    if a.width == 0 || a.height == 0 {
+        return Err(Error::Invalid("image has no pixels".into()));
+    }
+    for (name, f) in [("A→B", flow_ab), ("B→A", flow_ba)] {
+        if (f.width, f.height) != (a.width, a.height) || f.vectors.len() != a.pixels.len() {
+            return Err(Error::Invalid(format!(
+                "flow {name} is {}x{} but the images are {}x{}",
+                f.width, f.height, a.width, a.height
+            )));
+        }
+        if f.vectors.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid(format!("flow {name} holds NaN or Inf")));
+        }
+    }
+    for (name, c) in [("A→B", conf_ab), ("B→A", conf_ba)] {
+        if let Some(c) = c {
+            if c.len() != a.pixels.len() {
+                return Err(Error::Invalid(format!(
+                    "confidence {name} has {} values for {} pixels",
+                    c.len(),
+                    a.pixels.len()
+                )));
+            }
+        }
+    }
+    if ts.is_empty() {
+        return Err(Error::Invalid("no values of t".into()));
+    }
+    for &t in ts {
+        check_t(t)?;
+    }
+    if a.pixels.len() != a.width as usize * a.height as usize || b.pixels.len() != a.pixels.len() {
+        return Err(Error::Invalid(
+            "image pixel count does not match its size".into(),
+        ));
+    }
+    Ok(())
+}
+
+impl Renderer {
+    /// Virtual views at every t from two images and their flows both ways (confidence 1 where
+    /// none is given, e.g. for ground-truth flow). Uploads once, records every t into one
+    /// encoder, reads back once at the end.
+    #[allow(clippy::too_many_arguments)]
+    pub fn views_from_flow(
+        &self,
+        a: &Image,
+        b: &Image,
+        flow_ab: &FlowField,
+        flow_ba: &FlowField,
+        conf_ab: Option<&[f32]>,
+        conf_ba: Option<&[f32]>,
+        ts: &[f32],
+        params: &ViewParams,
+    ) -> Result<Vec<Image>> {
+        check_views_input(a, b, flow_ab, flow_ba, conf_ab, conf_ba, ts)?;
+        params.validate()?;
+        let (w, h) = (a.width, a.height);
+        let gpu = self.gpu();
+        gpu.check_size(w, h, ACCUM_STRIDE as u64 * 4)?;
+        let passes = self.pass_set::<ViewPasses>()?;
+        let n = w as usize * h as usize;
+        let ones = vec![1.0f32; n];
+        let image_a = gpu.storage_buffer_init("views image A", &a.pixels);
+        let image_b = gpu.storage_buffer_init("views image B", &b.pixels);
+        let fab = gpu.storage_buffer_init("views flow A→B", &flow_ab.vectors);
+        let fba = gpu.storage_buffer_init("views flow B→A", &flow_ba.vectors);
+        let cab = gpu.storage_buffer_init("views confidence A→B", conf_ab.unwrap_or(&ones));
+        let cba = gpu.storage_buffer_init("views confidence B→A", conf_ba.unwrap_or(&ones));
+        let bytes = n as u64 * 16;
+        let outputs: Vec<wgpu::Buffer> = (0..ts.len())
+            .map(|k| gpu.storage_buffer(&format!("view {k}"), bytes))
+            .collect();
+        let out_refs: Vec<&wgpu::Buffer> = outputs.iter().collect();
+        let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("views readback"),
+            size: bytes * ts.len() as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("views"),
+            });
+        let inputs = ViewInputs {
+            image_a: &image_a,
+            image_b: &image_b,
+            flow_ab: &fab,
+            flow_ba: &fba,
+            conf_ab: &cab,
+            conf_ba: &cba,
+            width: w,
+            height: h,
+        };
+        passes.record(gpu, &mut encoder, &inputs, ts, params, &out_refs)?;
+        for (k, out) in outputs.iter().enumerate() {
+            encoder.copy_buffer_to_buffer(out, 0, &staging, k as u64 * bytes, bytes);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
+        Ok(data
+            .chunks_exact(n)
+            .map(|px| Image {
+                width: w,
+                height: h,
+                pixels: px.to_vec(),
+            })
+            .collect())
+    }
+
+    /// Flow both ways ([`Renderer::flow`]) then the views at every t with the flow's
+    /// forward–backward confidences. The flow currently goes through the host between the two.
+    pub fn interpolate(
+        &self,
+        a: &Image,
+        b: &Image,
+        ts: &[f32],
+        flow_params: &FlowParams,
+        params: &ViewParams,
+    ) -> Result<Vec<Image>> {
+        for &t in ts {
+            check_t(t)?;
+        }
+        params.validate()?;
+        flow_params.validate()?;
+        let flow = self.flow(a, b, flow_params)?;
+        self.views_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            ts,
+            params,
+        )
+    }
+}
+
+/// The paper's Fig. 4 diagnostic: view k with channel k mod 3 set to 1 (R on the first, G on the
+/// second, B on the third, …), then all averaged, so each view's edges show in its own colour.
+pub fn overlay_fig4(views: &[Image]) -> Result<Image> {
+    let first = views
+        .first()
+        .ok_or_else(|| Error::Invalid("no views to overlay".into()))?;
+    if views
+        .iter()
+        .any(|v| (v.width, v.height) != (first.width, first.height))
+    {
+        return Err(Error::Invalid("views to overlay differ in size".into()));
+    }
+    let mut out = Image::filled(first.width, first.height, [0.0, 0.0, 0.0, 1.0]);
+    let k = views.len() as f32;
+    for (vi, v) in views.iter().enumerate() {
+        for (o, p) in out.pixels.iter_mut().zip(&v.pixels) {
+            for c in 0..3 {
+                let value = if c == vi % 3 { 1.0 } else { p[c] };
+                o[c] += value / k;
+            }
+        }
+    }
+    Ok(out)
+}

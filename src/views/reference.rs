@@ -1,0 +1,449 @@
+//! Plain-Rust reference of the view passes: the same keys, footprint, depth test, fixed-point
+//! accumulation, fusion and background-biased push-pull as the WGSL, in the same f32 arithmetic,
+//! for tests to compare the GPU against.
+
+use super::{hole_level_sizes, ViewParams, ACCUM_SCALE, ACCUM_STRIDE};
+use crate::gpu_data::ViewPassParams;
+use crate::types::{FlowField, Image};
+
+const KEY_VISIBLE: u32 = 0x8000_0000;
+const PARALLAX_STEPS: f32 = 64.0;
+const PARALLAX_MAX_Q: u32 = 0x7f_ffff;
+const CONF_FLOOR: f32 = 0.001;
+const UNKNOWN_PARALLAX: f32 = 1.0e6;
+
+fn encode_key(visible: bool, parallax: f32, confidence: f32) -> u32 {
+    let q = (parallax.max(0.0) * PARALLAX_STEPS)
+        .round_ties_even()
+        .min(PARALLAX_MAX_Q as f32) as u32;
+    let c = (confidence.clamp(0.0, 1.0) * 254.0).round_ties_even() as u32 + 1;
+    (if visible { KEY_VISIBLE } else { 0 }) | (q << 8) | c
+}
+
+fn key_parallax_q(key: u32) -> u32 {
+    (key >> 8) & PARALLAX_MAX_Q
+}
+
+fn key_confidence(key: u32) -> f32 {
+    ((key & 255) - 1) as f32 / 254.0
+}
+
+fn key_passes(key: u32, winner: u32, tol_abs: f32, tol_rel: f32) -> bool {
+    if winner == 0 {
+        return true;
+    }
+    let (tier, wtier) = (key >> 31, winner >> 31);
+    if tier != wtier {
+        return tier > wtier;
+    }
+    let wq = key_parallax_q(winner);
+    let tol = tol_abs.max(tol_rel * wq as f32 / PARALLAX_STEPS) * PARALLAX_STEPS;
+    key_parallax_q(key) as f32 + tol >= wq as f32
+}
+
+/// Bilinear sample of a flow field with the border clamped, as the shaders do.
+fn sample_flow(f: &FlowField, qx: f32, qy: f32) -> [f32; 2] {
+    let (w, h) = (f.width as i32, f.height as i32);
+    let (sx, sy) = (qx - 0.5, qy - 0.5);
+    let (bx, by) = (sx.floor(), sy.floor());
+    let (ax, ay) = (sx - bx, sy - by);
+    let (x0, y0) = (bx as i32, by as i32);
+    let at = |x: i32, y: i32| {
+        let (x, y) = (x.clamp(0, w - 1), y.clamp(0, h - 1));
+        f.vectors[(y * w + x) as usize]
+    };
+    let (g00, g10, g01, g11) = (
+        at(x0, y0),
+        at(x0 + 1, y0),
+        at(x0, y0 + 1),
+        at(x0 + 1, y0 + 1),
+    );
+    let mut out = [0.0; 2];
+    for c in 0..2 {
+        let top = g00[c] + (g10[c] - g00[c]) * ax;
+        let bottom = g01[c] + (g11[c] - g01[c]) * ax;
+        out[c] = top + (bottom - top) * ay;
+    }
+    out
+}
+
+fn len2(v: [f32; 2]) -> f32 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
+/// Depth keys of every pixel of A then of B (shaders/splat_keys.wgsl).
+pub fn cpu_keys(flows: [&FlowField; 2], confs: [&[f32]; 2], p: &ViewPassParams) -> Vec<u32> {
+    let (w, h) = (p.width, p.height);
+    let mut keys = Vec::with_capacity(2 * (w * h) as usize);
+    for img in 0..2 {
+        let (own, other) = (flows[img], flows[1 - img]);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let f = own.vectors[i];
+                let qx = x as f32 + 0.5 + f[0];
+                let qy = y as f32 + 0.5 + f[1];
+                let mut visible = true;
+                if qx >= 0.0 && qy >= 0.0 && qx <= w as f32 && qy <= h as f32 {
+                    let g = sample_flow(other, qx, qy);
+                    let e = len2([f[0] + g[0], f[1] + g[1]]);
+                    visible = e <= p.vis_abs + p.vis_rel * len2(f);
+                }
+                keys.push(encode_key(visible, len2(f), confs[img][i]));
+            }
+        }
+    }
+    keys
+}
+
+struct Footprint {
+    x0: i32,
+    y0: i32,
+    ax: f32,
+    ay: f32,
+}
+
+fn footprint(px: f32, py: f32) -> Footprint {
+    let (fx, fy) = (px - 0.5, py - 0.5);
+    let (bx, by) = (fx.floor(), fy.floor());
+    Footprint {
+        x0: bx as i32,
+        y0: by as i32,
+        ax: fx - bx,
+        ay: fy - by,
+    }
+}
+
+fn footprint_weight(fp: &Footprint, k: u32) -> f32 {
+    let wx = if k & 1 == 1 { fp.ax } else { 1.0 - fp.ax };
+    let wy = if k & 2 == 2 { fp.ay } else { 1.0 - fp.ay };
+    wx * wy
+}
+
+fn footprint_index(fp: &Footprint, k: u32, w: u32, h: u32) -> Option<usize> {
+    let x = fp.x0 + (k & 1) as i32;
+    let y = fp.y0 + ((k >> 1) & 1) as i32;
+    if x < 0 || y < 0 || x >= w as i32 || y >= h as i32 {
+        return None;
+    }
+    Some((y * w as i32 + x) as usize)
+}
+
+fn on_canvas(px: f32, py: f32, w: u32, h: u32) -> bool {
+    px > -1.0 && py > -1.0 && px < w as f32 + 1.0 && py < h as f32 + 1.0
+}
+
+/// Target positions of every source pixel of image `img` at this t, or `None` when it is not
+/// splatted.
+fn splat_positions(
+    flows: [&FlowField; 2],
+    p: &ViewPassParams,
+    img: usize,
+) -> Option<Vec<Option<(f32, f32)>>> {
+    let (used, scale) = if img == 0 {
+        (p.use_a, p.scale_a)
+    } else {
+        (p.use_b, p.scale_b)
+    };
+    if used == 0 {
+        return None;
+    }
+    let (w, h) = (p.width, p.height);
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let f = flows[img].vectors[(y * w + x) as usize];
+            let px = x as f32 + 0.5 + scale * f[0];
+            let py = y as f32 + 0.5 + scale * f[1];
+            out.push(on_canvas(px, py, w, h).then_some((px, py)));
+        }
+    }
+    Some(out)
+}
+
+/// The depth buffer and fixed-point accumulators after both splat passes.
+pub fn cpu_splat(
+    images: [&Image; 2],
+    flows: [&FlowField; 2],
+    keys: &[u32],
+    p: &ViewPassParams,
+) -> (Vec<u32>, Vec<u32>) {
+    let (w, h) = (p.width, p.height);
+    let n = (w * h) as usize;
+    let mut depth = vec![0u32; n];
+    let positions = [splat_positions(flows, p, 0), splat_positions(flows, p, 1)];
+    for (img, pos) in positions.iter().enumerate() {
+        let Some(pos) = pos else { continue };
+        for (i, q) in pos.iter().enumerate() {
+            let Some((px, py)) = *q else { continue };
+            let fp = footprint(px, py);
+            let key = keys[img * n + i];
+            for k in 0..4 {
+                let wt = footprint_weight(&fp, k);
+                if let Some(j) = footprint_index(&fp, k, w, h) {
+                    if wt > 0.0 && wt >= p.depth_min_weight {
+                        depth[j] = depth[j].max(key);
+                    }
+                }
+            }
+        }
+    }
+    let mut accum = vec![0u32; n * ACCUM_STRIDE];
+    for (img, pos) in positions.iter().enumerate() {
+        let Some(pos) = pos else { continue };
+        for (i, q) in pos.iter().enumerate() {
+            let Some((px, py)) = *q else { continue };
+            let colour = images[img].pixels[i].map(|c| c.clamp(0.0, 1.0));
+            let key = keys[img * n + i];
+            let conf = key_confidence(key);
+            let fp = footprint(px, py);
+            for k in 0..4 {
+                let wt = footprint_weight(&fp, k);
+                let Some(j) = footprint_index(&fp, k, w, h) else {
+                    continue;
+                };
+                if wt <= 0.0 || !key_passes(key, depth[j], p.tol_abs, p.tol_rel) {
+                    continue;
+                }
+                let base = j * ACCUM_STRIDE + img * 6;
+                let s = wt * ACCUM_SCALE;
+                let values = [colour[0], colour[1], colour[2], colour[3], conf, 1.0];
+                for (c, v) in values.iter().enumerate() {
+                    accum[base + c] =
+                        accum[base + c].wrapping_add((v * s).round_ties_even() as u32);
+                }
+            }
+        }
+    }
+    (depth, accum)
+}
+
+/// What the fusion pass writes (shaders/fuse_views.wgsl).
+pub struct Fused {
+    pub colour: Vec<[f32; 4]>,
+    /// (coverage, parallax of the winner).
+    pub aux: Vec<[f32; 2]>,
+    /// B − A where both cover, and (smaller coverage, parallax).
+    pub diff: Vec<[f32; 4]>,
+    pub diff_aux: Vec<[f32; 2]>,
+    /// t minus the fused share of B at one-sided pixels, else 0.
+    pub transfer: Vec<f32>,
+}
+
+/// Fused colour and (coverage, parallax) per pixel, and the colour-transfer inputs.
+pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
+    let n = depth.len();
+    let mut colour = vec![[0.0f32; 4]; n];
+    let mut aux = vec![[0.0f32; 2]; n];
+    let mut diff = vec![[0.0f32; 4]; n];
+    let mut diff_aux = vec![[0.0f32; 2]; n];
+    let mut transfer = vec![0.0f32; n];
+    for i in 0..n {
+        let mut sum = [0.0f32; 4];
+        let mut total = 0.0f32;
+        let mut coverage = 0.0f32;
+        let mut colours = [[0.0f32; 4]; 2];
+        let mut covs = [0.0f32; 2];
+        let mut fws = [0.0f32; 2];
+        for k in 0..2 {
+            let base = i * ACCUM_STRIDE + k * 6;
+            let wsum = accum[base + 5];
+            if wsum == 0 {
+                continue;
+            }
+            let inv = 1.0 / wsum as f32;
+            let conf = accum[base + 4] as f32 * inv;
+            let cov = (wsum as f32 / ACCUM_SCALE).min(1.0);
+            let weight = if k == 0 { p.weight_a } else { p.weight_b };
+            let fw = weight * cov * conf.max(CONF_FLOOR);
+            for c in 0..4 {
+                colours[k][c] = accum[base + c] as f32 * inv;
+                sum[c] += fw * colours[k][c];
+            }
+            total += fw;
+            coverage = coverage.max(cov);
+            covs[k] = cov;
+            fws[k] = fw;
+        }
+        let parallax = if depth[i] != 0 {
+            key_parallax_q(depth[i]) as f32 / PARALLAX_STEPS
+        } else {
+            UNKNOWN_PARALLAX
+        };
+        let both = covs[0].min(covs[1]);
+        if both > 0.0 {
+            diff[i] = std::array::from_fn(|c| colours[1][c] - colours[0][c]);
+            diff_aux[i] = [both, parallax];
+        }
+        if total > 0.0 {
+            colour[i] = sum.map(|s| s / total);
+            aux[i] = [coverage, parallax];
+            if both == 0.0 {
+                transfer[i] = p.weight_b - fws[1] / total;
+            }
+        }
+    }
+    Fused {
+        colour,
+        aux,
+        diff,
+        diff_aux,
+        transfer,
+    }
+}
+
+/// Background-biased push-pull filling (shaders/holes_down.wgsl, holes_up.wgsl).
+pub fn cpu_push_pull(
+    colour: Vec<[f32; 4]>,
+    aux: Vec<[f32; 2]>,
+    width: u32,
+    height: u32,
+    sigma: f32,
+) -> Vec<[f32; 4]> {
+    let sizes = hole_level_sizes(width, height);
+    let mut colours = vec![colour];
+    let mut auxes = vec![aux];
+    for l in 1..sizes.len() {
+        let (fw, fh) = sizes[l - 1];
+        let (cw, ch) = sizes[l];
+        let (fc, fa) = (&colours[l - 1], &auxes[l - 1]);
+        let mut cc = vec![[0.0f32; 4]; (cw * ch) as usize];
+        let mut ca = vec![[0.0f32; 2]; (cw * ch) as usize];
+        for y in 0..ch {
+            for x in 0..cw {
+                let child = |k: u32| {
+                    let fx = (x * 2 + (k & 1)).min(fw - 1);
+                    let fy = (y * 2 + (k >> 1)).min(fh - 1);
+                    (fy * fw + fx) as usize
+                };
+                let mut far = 3.4e38f32;
+                let mut cov = 0.0f32;
+                for k in 0..4 {
+                    let a = fa[child(k)];
+                    if a[0] > 0.0 {
+                        far = far.min(a[1]);
+                        cov += a[0];
+                    }
+                }
+                let mut c = [0.0f32; 4];
+                let mut d = 0.0f32;
+                let mut total = 0.0f32;
+                if cov > 0.0 {
+                    for k in 0..4 {
+                        let j = child(k);
+                        let a = fa[j];
+                        if a[0] > 0.0 {
+                            let wt = a[0] * (-(a[1] - far) / sigma).exp();
+                            for ch in 0..4 {
+                                c[ch] += wt * fc[j][ch];
+                            }
+                            d += wt * a[1];
+                            total += wt;
+                        }
+                    }
+                }
+                let o = (y * cw + x) as usize;
+                if total > 0.0 {
+                    cc[o] = c.map(|v| v / total);
+                    ca[o] = [cov.min(1.0), d / total];
+                }
+            }
+        }
+        colours.push(cc);
+        auxes.push(ca);
+    }
+    for l in (1..sizes.len()).rev() {
+        let (fw, fh) = sizes[l - 1];
+        let (cw, ch) = sizes[l];
+        let (fine, coarse) = colours.split_at_mut(l);
+        let (fine_a, coarse_a) = auxes.split_at_mut(l);
+        let (cc, ca) = (&coarse[0], &coarse_a[0]);
+        let (fc, fa) = (&mut fine[l - 1], &mut fine_a[l - 1]);
+        for y in 0..fh {
+            for x in 0..fw {
+                let o = (y * fw + x) as usize;
+                let own = fa[o];
+                if own[0] >= 1.0 {
+                    continue;
+                }
+                let px = (x as f32 + 0.5) * 0.5 - 0.5;
+                let py = (y as f32 + 0.5) * 0.5 - 0.5;
+                let (bx, by) = (px.floor(), py.floor());
+                let (fx, fy) = (px - bx, py - by);
+                let cell = |k: u32| {
+                    let cx = (bx as i32 + (k & 1) as i32).clamp(0, cw as i32 - 1);
+                    let cy = (by as i32 + (k >> 1) as i32).clamp(0, ch as i32 - 1);
+                    let wx = if k & 1 == 1 { fx } else { 1.0 - fx };
+                    let wy = if k & 2 == 2 { fy } else { 1.0 - fy };
+                    ((cy * cw as i32 + cx) as usize, wx * wy)
+                };
+                let mut far = 3.4e38f32;
+                for k in 0..4 {
+                    let (j, bw) = cell(k);
+                    if ca[j][0] > 0.0 && bw > 0.0 {
+                        far = far.min(ca[j][1]);
+                    }
+                }
+                let mut c = [0.0f32; 4];
+                let mut d = 0.0f32;
+                let mut total = 0.0f32;
+                for k in 0..4 {
+                    let (j, bw) = cell(k);
+                    let a = ca[j];
+                    if a[0] > 0.0 && bw > 0.0 {
+                        let wt = bw * a[0] * (-(a[1] - far) / sigma).exp();
+                        for ch in 0..4 {
+                            c[ch] += wt * cc[j][ch];
+                        }
+                        d += wt * a[1];
+                        total += wt;
+                    }
+                }
+                if total <= 0.0 {
+                    continue;
+                }
+                let keep = own[0].max(0.0);
+                for ch in 0..4 {
+                    fc[o][ch] = keep * fc[o][ch] + (1.0 - keep) * (c[ch] / total);
+                }
+                fa[o] = [1.0, if keep > 0.0 { own[1] } else { d / total }];
+            }
+        }
+    }
+    colours.swap_remove(0)
+}
+
+/// The whole view at t on the CPU: keys, splats, fusion, hole filling.
+#[allow(clippy::too_many_arguments)]
+pub fn cpu_view(
+    a: &Image,
+    b: &Image,
+    flow_ab: &FlowField,
+    flow_ba: &FlowField,
+    conf_ab: &[f32],
+    conf_ba: &[f32],
+    t: f32,
+    params: &ViewParams,
+) -> Image {
+    let (w, h) = (a.width, a.height);
+    let p = params.gpu_params(w, h, t);
+    let flows = [flow_ab, flow_ba];
+    let keys = cpu_keys(flows, [conf_ab, conf_ba], &p);
+    let (depth, accum) = cpu_splat([a, b], flows, &keys, &p);
+    let fused = cpu_fuse(&depth, &accum, &p);
+    let sigma = params.background_sigma;
+    let diff = cpu_push_pull(fused.diff, fused.diff_aux, w, h, sigma);
+    let mut colour = fused.colour;
+    for ((c, d), &k) in colour.iter_mut().zip(&diff).zip(&fused.transfer) {
+        if k != 0.0 {
+            for ch in 0..4 {
+                c[ch] = (c[ch] + k * d[ch]).clamp(0.0, 1.0);
+            }
+        }
+    }
+    Image {
+        width: w,
+        height: h,
+        pixels: cpu_push_pull(colour, fused.aux, w, h, sigma),
+    }
+}
