@@ -2,7 +2,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use closeup::eval::scene_eval::{baseline_rows, EvalReport, SceneData};
+use closeup::eval::scene_eval::{baseline_rows, pipeline_rows, EvalReport, PipelineOptions, SceneData};
 
 use super::{CliResult, GlobalArgs};
 
@@ -13,11 +13,18 @@ pub struct EvalArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
+    /// Score only the baselines (no GPU needed).
+    #[arg(long)]
+    baselines_only: bool,
 }
 
-pub fn run(_global: &GlobalArgs, args: EvalArgs) -> CliResult {
+pub fn run(global: &GlobalArgs, args: EvalArgs) -> CliResult {
     let data = SceneData::load(&args.dir)?;
-    let rows = baseline_rows(&data);
+    let mut rows = baseline_rows(&data);
+    if !args.baselines_only {
+        let renderer = global.renderer()?;
+        rows.extend(pipeline_rows(&renderer, &data, &PipelineOptions::default())?);
+    }
     let report = EvalReport::new(&data, rows);
     if args.json {
         println!(

@@ -8,8 +8,8 @@
 //! the CLI checks sizes of user inputs before it gets here.
 
 mod baselines;
-mod ssim;
 pub mod scene_eval;
+mod ssim;
 
 pub use baselines::{backward_warp, cross_fade, simple_magnify};
 pub use ssim::ssim;

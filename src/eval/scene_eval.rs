@@ -228,7 +228,12 @@ pub fn summarise(rows: &[EvalRow]) -> Vec<EvalSummary> {
             // PSNR is averaged in dB, capped at 100 so an exact reproduction stays finite.
             EvalSummary {
                 rows: group.len(),
-                mean_psnr: mean(group.iter().filter_map(|r| r.psnr.map(|p| p.min(100.0))).collect()),
+                mean_psnr: mean(
+                    group
+                        .iter()
+                        .filter_map(|r| r.psnr.map(|p| p.min(100.0)))
+                        .collect(),
+                ),
                 mean_ssim: mean(group.iter().filter_map(|r| r.ssim).collect()),
                 mean_aepe: mean(group.iter().filter_map(|r| r.aepe).collect()),
                 task,
@@ -310,4 +315,72 @@ impl EvalReport {
         }
         s
     }
+}
+
+/// What the pipeline rows of the table use.
+#[derive(Clone, Debug, Default)]
+pub struct PipelineOptions {
+    pub flow: crate::flow::FlowParams,
+    pub views: crate::views::ViewParams,
+}
+
+/// The pipeline's rows: estimated flow against the truth (with the occlusion it detects), views
+/// from estimated flow, and views from the exact flow (the ceiling of the view synthesis).
+pub fn pipeline_rows(
+    renderer: &crate::Renderer,
+    data: &SceneData,
+    options: &PipelineOptions,
+) -> Result<Vec<EvalRow>> {
+    let mut rows = Vec::new();
+    let (a, b) = (data.view_a(), data.view_b());
+    let started = std::time::Instant::now();
+    let flow = renderer.flow(a, b, &options.flow)?;
+    let flow_seconds = started.elapsed().as_secs_f64();
+    for (direction, estimate, occlusion, truth) in [
+        ("01", &flow.forward, &flow.occlusion_forward, &data.occ_01),
+        ("10", &flow.backward, &flow.occlusion_backward, &data.occ_10),
+    ] {
+        let mut row = flow_row(data, "closeup", direction, estimate);
+        let (precision, recall) = super::mask_precision_recall(occlusion, truth);
+        row.occlusion_precision = Some(precision);
+        row.occlusion_recall = Some(recall);
+        row.seconds = Some(flow_seconds);
+        rows.push(row);
+    }
+    let inner: Vec<(f64, &Image)> = data.inner_views().collect();
+    let ts: Vec<f32> = inner.iter().map(|(t, _)| *t as f32).collect();
+    if ts.is_empty() {
+        return Ok(rows);
+    }
+    let started = std::time::Instant::now();
+    let views = renderer.views_from_flow(
+        a,
+        b,
+        &flow.forward,
+        &flow.backward,
+        Some(&flow.confidence_forward),
+        Some(&flow.confidence_backward),
+        &ts,
+        &options.views,
+    )?;
+    let view_seconds = started.elapsed().as_secs_f64() / ts.len() as f64;
+    for ((t, truth), view) in inner.iter().zip(&views) {
+        let mut row = view_row("closeup", *t, view, truth);
+        row.seconds = Some(view_seconds);
+        rows.push(row);
+    }
+    let exact = renderer.views_from_flow(
+        a,
+        b,
+        &data.flow_01,
+        &data.flow_10,
+        None,
+        None,
+        &ts,
+        &options.views,
+    )?;
+    for ((t, truth), view) in inner.iter().zip(&exact) {
+        rows.push(view_row("closeup (true flow)", *t, view, truth));
+    }
+    Ok(rows)
 }

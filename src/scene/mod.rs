@@ -132,10 +132,7 @@ fn check_request(name: &str, width: u32, height: u32) -> Result<scenes::SceneDef
 }
 
 fn exposure_at(def: &scenes::SceneDef, t: f64) -> (f64, f64) {
-    (
-        1.0 + t * (def.gain_1 - 1.0),
-        1.0 + t * (def.gamma_1 - 1.0),
-    )
+    (1.0 + t * (def.gain_1 - 1.0), 1.0 + t * (def.gamma_1 - 1.0))
 }
 
 fn camera(centre: [f64; 3], focal: f64, width: u32, height: u32) -> Camera {
@@ -236,8 +233,7 @@ fn render_def(name: &str, def: &scenes::SceneDef, width: u32, height: u32) -> Re
             }
             let centre = c_mid + (p - c_mid) * k;
             let cam = camera(centre.to_array(), focal, width, height);
-            let (image, _) =
-                render::render_view(&world, &cam, 0.5, mid_exposure, width, height);
+            let (image, _) = render::render_view(&world, &cam, 0.5, mid_exposure, width, height);
             zooms.push(image);
             zoom_meta.push(ZoomMeta {
                 s,

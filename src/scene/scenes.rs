@@ -60,7 +60,7 @@ fn tex(
         base,
         noise_cell: cell,
         noise_octaves: octaves,
-        noise_gain: 0.6,
+        noise_gain: 0.65,
         noise_colour_a: a,
         noise_colour_b: b,
         pattern,
@@ -119,7 +119,14 @@ fn pole(name: &str, z: f64, u: f64, width_px: f64, v: [f64; 2], texture: Texture
 }
 
 /// A straight wire at depth `z` between normalised points `a` and `b`, `width_px` thick.
-fn wire(name: &str, z: f64, a: [f64; 2], b: [f64; 2], width_px: f64, texture: TextureSpec) -> LayerMeta {
+fn wire(
+    name: &str,
+    z: f64,
+    a: [f64; 2],
+    b: [f64; 2],
+    width_px: f64,
+    texture: TextureSpec,
+) -> LayerMeta {
     LayerMeta {
         bounds: Bounds::Strip {
             start: [MID_X + a[0] * z, a[1] * z],

@@ -111,7 +111,9 @@ fn renders_are_deterministic() {
 fn single_thread_and_parallel_agree() {
     let f = |x: u32, y: u32| x.wrapping_mul(31) ^ y.wrapping_mul(17);
     let got = render::par_pixels(37, 23, f);
-    let want: Vec<u32> = (0..23).flat_map(|y| (0..37).map(move |x| f(x, y))).collect();
+    let want: Vec<u32> = (0..23)
+        .flat_map(|y| (0..37).map(move |x| f(x, y)))
+        .collect();
     assert_eq!(got, want);
 }
 
@@ -125,13 +127,22 @@ fn every_scene_has_views_zooms_and_sane_metadata() {
         let files: Vec<&str> = m.views.iter().map(|v| v.file.as_str()).collect();
         assert_eq!(
             files,
-            ["view_0.png", "view_0.25.png", "view_0.5.png", "view_0.75.png", "view_1.png"]
+            [
+                "view_0.png",
+                "view_0.25.png",
+                "view_0.5.png",
+                "view_0.75.png",
+                "view_1.png"
+            ]
         );
         assert_eq!(s.zooms.len(), m.zooms.len());
         let mut centres: Vec<(u32, u32)> = m.zooms.iter().map(|z| (z.cx, z.cy)).collect();
         centres.dedup();
         assert!(centres.len() >= 3, "{name}: zoom centres {centres:?}");
-        assert!(centres.contains(&(80, 60)), "{name}: no zoom at the image centre");
+        assert!(
+            centres.contains(&(80, 60)),
+            "{name}: no zoom at the image centre"
+        );
         assert!(m.zooms.iter().any(|z| z.s == 2.0), "{name}: no s = 2 zoom");
         for z in &m.zooms {
             assert_eq!(z.file, format!("zoom_{}_{}_{}.png", z.s, z.cx, z.cy));
@@ -142,7 +153,10 @@ fn every_scene_has_views_zooms_and_sane_metadata() {
         // Full coverage: every pixel centre sees a surface.
         assert!(s.depth_0.iter().chain(&s.depth_1).all(|z| z.is_finite()));
         for img in s.views.iter().chain(&s.zooms) {
-            assert!(img.pixels.iter().all(|p| p.iter().all(|c| (0.0..=1.0).contains(c))));
+            assert!(img
+                .pixels
+                .iter()
+                .all(|p| p.iter().all(|c| (0.0..=1.0).contains(c))));
         }
     }
 }
@@ -154,7 +168,11 @@ fn zoom_set_at_default_size() {
     // small render of the same aspect, plus the numbers at 640 x 480 are the same fractions).
     for &name in scene_names() {
         let small = render_scene(name, 320, 240).unwrap();
-        assert!(small.meta.zooms.len() >= 5, "{name}: {} zooms", small.meta.zooms.len());
+        assert!(
+            small.meta.zooms.len() >= 5,
+            "{name}: {} zooms",
+            small.meta.zooms.len()
+        );
     }
 }
 
@@ -174,16 +192,32 @@ fn static_flow_is_camera_parallax() {
 #[test]
 fn moving_layers_move_against_parallax() {
     let s = render_scene("moving", 640, 480).unwrap();
-    let far = s.meta.layers.iter().position(|l| l.name == "far_mover").unwrap();
-    let near = s.meta.layers.iter().position(|l| l.name == "near_mover").unwrap();
-    // Sample flow at the rest centres of the two layers (pixel positions of the t = 0 view).
-    let at = |x: u32, y: u32| s.flow_01.get(x, y);
-    let far_flow = at(150, 150); // inside far_mover, clear of near_mover
-    let near_flow = at(340, 330); // inside near_mover
-    assert!((far_flow[0] - (32.0 - 64.0 / 12.0)).abs() < 0.01, "{far_flow:?}");
-    assert!((near_flow[0] - (2.0 - 64.0 / 3.0)).abs() < 0.01, "{near_flow:?}");
+    let far = (150, 150); // inside far_mover at t = 0, clear of near_mover
+    let near = (340, 330); // inside near_mover
+    let i = |(x, y): (u32, u32)| (y * 640 + x) as usize;
+    assert_eq!(s.depth_0[i(far)], 12.0);
+    assert_eq!(s.depth_0[i(near)], 3.0);
+    // Image motion = layer motion (+32 px, +5 px and +2 px, -3 px) + parallax (-64 / Z px).
+    let far_flow = s.flow_01.get(far.0, far.1);
+    let near_flow = s.flow_01.get(near.0, near.1);
+    assert!(
+        (far_flow[0] - (32.0 - 64.0 / 12.0)).abs() < 0.01,
+        "{far_flow:?}"
+    );
+    assert!((far_flow[1] - 5.0).abs() < 0.01, "{far_flow:?}");
+    assert!(
+        (near_flow[0] - (2.0 - 64.0 / 3.0)).abs() < 0.01,
+        "{near_flow:?}"
+    );
+    assert!((near_flow[1] + 3.0).abs() < 0.01, "{near_flow:?}");
     assert!(far_flow[0].abs() > near_flow[0].abs());
-    let _ = (far, near);
+    // Backward flow of the same surface points is the exact inverse.
+    let q = (
+        far.0 as f32 + 0.5 + far_flow[0],
+        far.1 as f32 + 0.5 + far_flow[1],
+    );
+    let back = s.flow_10.get(q.0 as u32, q.1 as u32);
+    assert!((back[0] + far_flow[0]).abs() < 0.01 && (back[1] + far_flow[1]).abs() < 0.01);
 }
 
 #[test]
@@ -266,7 +300,13 @@ fn writes_a_scene_folder_and_reads_it_back() {
         "",
     );
     assert_eq!(meta.zooms.len(), again.meta.zooms.len());
-    for name in ["flow_01.flo", "flow_10.flo", "occ_01.png", "occ_10.png", "view_0.5.png"] {
+    for name in [
+        "flow_01.flo",
+        "flow_10.flo",
+        "occ_01.png",
+        "occ_10.png",
+        "view_0.5.png",
+    ] {
         assert!(summary.files.iter().any(|f| f == name), "{name}");
     }
     let flow = crate::io::read_flo(dir.join("flow_01.flo")).unwrap();
@@ -332,7 +372,10 @@ fn json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
     match (a, b) {
         (Value::Number(x), Value::Number(y)) => {
             let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()), "{at}: {x} vs {y}");
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{at}: {x} vs {y}"
+            );
         }
         (Value::Array(x), Value::Array(y)) => {
             assert_eq!(x.len(), y.len(), "{at}");
@@ -341,7 +384,11 @@ fn json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
             }
         }
         (Value::Object(x), Value::Object(y)) => {
-            assert_eq!(x.keys().collect::<Vec<_>>(), y.keys().collect::<Vec<_>>(), "{at}");
+            assert_eq!(
+                x.keys().collect::<Vec<_>>(),
+                y.keys().collect::<Vec<_>>(),
+                "{at}"
+            );
             for (k, v) in x {
                 json_close(v, &y[k], &format!("{at}.{k}"));
             }
@@ -363,5 +410,56 @@ fn dump_scenes_at_full_size() {
     for &name in scene_names() {
         let s = write_scene(name, &root.join(name), 640, 480).unwrap();
         println!("{name}: {:.2} s, {} files", s.render_seconds, s.files.len());
+    }
+}
+
+/// `cargo test --release --lib scene::tests::time_render -- --ignored --nocapture` prints the
+/// in-memory render time of every scene at 640 x 480 (`CLOSEUP_SCENE` picks one).
+#[test]
+#[ignore = "timing; run by hand"]
+fn time_render_full_size() {
+    let only = std::env::var("CLOSEUP_SCENE").ok();
+    for &name in scene_names() {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
+        let t = std::time::Instant::now();
+        let s = render_scene(name, 640, 480).unwrap();
+        println!(
+            "{name}: {:.2} s ({} views, {} close-ups)",
+            t.elapsed().as_secs_f64(),
+            s.views.len(),
+            s.zooms.len()
+        );
+    }
+}
+
+#[test]
+fn covering_shortcut_does_not_change_renders() {
+    for (w, h) in [(160, 120), (97, 61)] {
+        for &name in scene_names() {
+            let def = scenes::scene_def(name).unwrap();
+            let focal = (w as f64).min(h as f64 * 4.0 / 3.0);
+            let ref_cam = camera([0.05, 0.0, 0.0], focal, w, h);
+            let world = render::World::new(&def.layers, ref_cam);
+            let s = render_scene(name, w, h).unwrap();
+            let cams: Vec<([f64; 3], f32)> = s
+                .meta
+                .views
+                .iter()
+                .map(|v| (v.camera_centre, v.t as f32))
+                .chain(s.meta.zooms.iter().map(|z| (z.camera_centre, 0.5)))
+                .collect();
+            for (centre, t) in cams {
+                let cam = camera(centre, focal, w, h);
+                let e = render::Exposure {
+                    gain: 1.0,
+                    gamma: 1.0,
+                };
+                let fast = render::render_view_with(&world, &cam, t, e, (w, h), true);
+                let slow = render::render_view_with(&world, &cam, t, e, (w, h), false);
+                assert!(fast == slow, "{name} {w}x{h} camera {centre:?}");
+            }
+        }
     }
 }

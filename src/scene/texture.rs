@@ -28,13 +28,13 @@
 use serde::{Deserialize, Serialize};
 
 /// A noise octave has full weight at this lattice spacing in pixels and above.
-pub const NOISE_FULL_PX: f32 = 8.0;
+pub const NOISE_FULL_PX: f32 = 6.0;
 /// A noise octave has zero weight at this lattice spacing in pixels and below.
-pub const NOISE_ZERO_PX: f32 = 4.5;
+pub const NOISE_ZERO_PX: f32 = 3.0;
 /// A pattern has full weight at this (diagonal) period in pixels and above.
-pub const PATTERN_FULL_PX: f32 = 10.0;
+pub const PATTERN_FULL_PX: f32 = 8.0;
 /// A pattern has zero weight at this period in pixels and below.
-pub const PATTERN_ZERO_PX: f32 = 6.0;
+pub const PATTERN_ZERO_PX: f32 = 5.0;
 
 /// The band-limit rule, as recorded in `scene.json`.
 pub fn band_limit_description() -> String {
@@ -53,9 +53,14 @@ pub fn band_limit_description() -> String {
 pub enum Pattern {
     None,
     /// `sin(2 pi u / period) sin(2 pi v / period)`: a smooth checker.
-    Checker { period: f64 },
+    Checker {
+        period: f64,
+    },
     /// `sin(2 pi (u cos a + v sin a) / period)` with `a = angle_deg`.
-    Stripes { period: f64, angle_deg: f64 },
+    Stripes {
+        period: f64,
+        angle_deg: f64,
+    },
 }
 
 /// Parameters of one texture (all of them are written to `scene.json`).
@@ -156,6 +161,18 @@ fn lattice(ix: i32, iy: i32, seed: u32) -> f32 {
     (h >> 8) as f32 * (2.0 / 16_777_216.0) - 1.0
 }
 
+/// `floor` as an integer without a libm call (the baseline x86-64 target has no SSE4.1 `roundss`).
+/// Exact for |x| < 2^31.
+#[inline]
+fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    if (i as f32) > x {
+        i - 1
+    } else {
+        i
+    }
+}
+
 #[inline]
 fn quintic(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
@@ -164,12 +181,10 @@ fn quintic(t: f32) -> f32 {
 /// Value noise in [-1, 1] with a quintic fade.
 #[inline]
 fn value_noise(x: f32, y: f32, seed: u32) -> f32 {
-    let fx = x.floor();
-    let fy = y.floor();
-    let ix = fx as i32;
-    let iy = fy as i32;
-    let sx = quintic(x - fx);
-    let sy = quintic(y - fy);
+    let ix = floor_i32(x);
+    let iy = floor_i32(y);
+    let sx = quintic(x - ix as f32);
+    let sy = quintic(y - iy as f32);
     let a = lattice(ix, iy, seed);
     let b = lattice(ix.wrapping_add(1), iy, seed);
     let c = lattice(ix, iy.wrapping_add(1), seed);
@@ -181,7 +196,7 @@ fn value_noise(x: f32, y: f32, seed: u32) -> f32 {
 
 #[inline]
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
-    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    let t = ((x - e0) * (1.0 / (e1 - e0))).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
 }
 
@@ -202,7 +217,8 @@ impl Texture {
                 let mix = unit(s, 2) as f64 * std::f64::consts::TAU;
                 let cell = spec.noise_cell / (1u64 << o) as f64;
                 let colour = std::array::from_fn(|c| {
-                    (amps[o] * (spec.noise_colour_a[c] * mix.cos() + spec.noise_colour_b[c] * mix.sin()))
+                    (amps[o]
+                        * (spec.noise_colour_a[c] * mix.cos() + spec.noise_colour_b[c] * mix.sin()))
                         as f32
                 });
                 Octave {
@@ -253,8 +269,8 @@ impl Texture {
             let x = (o.cos * u - o.sin * v) * o.inv_cell + o.offset[0];
             let y = (o.sin * u + o.cos * v) * o.inv_cell + o.offset[1];
             let n = w * value_noise(x, y, o.seed);
-            for c in 0..3 {
-                rgb[c] += n * o.colour[c];
+            for (v, c) in rgb.iter_mut().zip(o.colour) {
+                *v += n * c;
             }
         }
         let p = match self.pattern {
@@ -284,8 +300,8 @@ impl Texture {
             }
         };
         if p != 0.0 {
-            for c in 0..3 {
-                rgb[c] += p * self.pattern_colour[c];
+            for (v, c) in rgb.iter_mut().zip(self.pattern_colour) {
+                *v += p * c;
             }
         }
         rgb.map(|x| x.clamp(0.0, 1.0))
@@ -295,6 +311,17 @@ impl Texture {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_floor_matches_floor() {
+        for i in -5000..5000 {
+            let x = i as f32 * 0.01 + 0.003;
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+        for x in [-2.0f32, -1.0, 0.0, 1.0, 3.0, -0.0, 1e6 + 0.5, -1e6 - 0.5] {
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+    }
 
     #[test]
     fn value_noise_is_in_range_and_continuous() {
