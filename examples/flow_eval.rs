@@ -11,7 +11,7 @@
 use std::path::Path;
 
 use closeup::eval::flow_errors;
-use closeup::flow::FlowParams;
+use closeup::flow::{FlowParams, Normalise};
 use closeup::scene::{render_scene, scene_names};
 use closeup::{io, FlowField, GpuOptions, Image, Mask, Renderer};
 
@@ -53,7 +53,21 @@ fn main() -> anyhow::Result<()> {
         adapter: std::env::var("CLOSEUP_ADAPTER").ok(),
         pipeline_cache: true,
     })?;
-    let params = FlowParams::default();
+    // Overrides for comparing settings without a rebuild.
+    let mut params = FlowParams::default();
+    if let Some(v) = std::env::var("FLOW_FINEST")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        params.finest_level = v;
+    }
+    match std::env::var("FLOW_NORMALISE").as_deref() {
+        Ok("off") => params.normalise = Normalise::Off,
+        Ok("histogram") => params.normalise = Normalise::Histogram,
+        Ok("meanstd") => params.normalise = Normalise::MeanStd,
+        _ => {}
+    }
+    println!("{params:?}");
     match mode {
         "score" => {
             let (w, h) = size_arg(args.get(3), (640, 480));
@@ -81,7 +95,12 @@ fn main() -> anyhow::Result<()> {
                     }
                 };
                 let (a, b) = (&a, &b);
-                let scene = Gt { flow_01: gt01, flow_10: gt10, occ_01: occ01, occ_10: occ10 };
+                let scene = Gt {
+                    flow_01: gt01,
+                    flow_10: gt10,
+                    occ_01: occ01,
+                    occ_10: occ10,
+                };
                 let out = renderer.flow(a, b, &params)?;
                 io::write_flo(folder.join("ours_01.flo"), &out.forward)?;
                 io::write_flo(folder.join("ours_10.flo"), &out.backward)?;

@@ -1,6 +1,10 @@
 // Second splat pass: every splat whose key passes the depth test against the pixel's winner adds
 // colour·weight, confidence·weight and weight into its image's fixed-point accumulators with
 // integer atomics, so the sums (and the output) do not depend on the order of the threads.
+// In target mode (close-up) each source pixel is splatted as sub-samples spread over its
+// magnified footprint, each with the source colour sampled bilinearly at its offset, so a
+// magnified surface is resampled instead of breaking into isolated dots.
+#import common
 #import view_params
 
 @group(0) @binding(0) var<uniform> params: ViewPassParams;
@@ -11,35 +15,16 @@
 @group(0) @binding(5) var<storage, read> keys: array<u32>;
 @group(0) @binding(6) var<storage, read> depth: array<u32>;
 @group(0) @binding(7) var<storage, read_write> accum: array<atomic<u32>>;
+// Target mode only: per source pixel of A then B, (target x, target y, magnification, unused).
+@group(0) @binding(8) var<storage, read> targets: array<vec4<f32>>;
 
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
     let w = params.width;
     let h = params.height;
-    if id.x >= w || id.y >= h || id.z > 1u {
-        return;
-    }
-    let i = id.y * w + id.x;
-    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
-    var colour: vec4<f32>;
-    if id.z == 0u {
-        if params.use_a == 0u {
-            return;
-        }
-        pos += params.scale_a * flow_ab[i];
-        colour = image_a[i];
-    } else {
-        if params.use_b == 0u {
-            return;
-        }
-        pos += params.scale_b * flow_ba[i];
-        colour = image_b[i];
-    }
     if !on_canvas(pos, w, h) {
         return;
     }
-    colour = clamp(colour, vec4<f32>(0.0), vec4<f32>(1.0));
-    let key = keys[id.z * w * h + i];
+    let colour = clamp(colour_in, vec4<f32>(0.0), vec4<f32>(1.0));
     let conf = key_confidence(key);
     let fp = footprint(pos);
     for (var k = 0u; k < 4u; k++) {
@@ -51,7 +36,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if !key_passes(key, depth[u32(j)], params.tol_abs, params.tol_rel) {
             continue;
         }
-        let base = u32(j) * ACCUM_STRIDE + id.z * 6u;
+        let base = u32(j) * ACCUM_STRIDE + image * 6u;
         let s = wt * ACCUM_SCALE;
         atomicAdd(&accum[base + 0u], u32(round(colour.x * s)));
         atomicAdd(&accum[base + 1u], u32(round(colour.y * s)));
@@ -60,4 +45,81 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicAdd(&accum[base + 4u], u32(round(conf * s)));
         atomicAdd(&accum[base + 5u], u32(round(s)));
     }
+}
+
+// Source colour of image `image` at continuous position `pos`, bilinear, clamped to the border.
+fn sample_source(image: u32, pos: vec2<f32>) -> vec4<f32> {
+    let w = params.width;
+    let h = params.height;
+    let s = pos - vec2<f32>(0.5);
+    let s0 = floor(s);
+    let a = s - s0;
+    let x0 = i32(s0.x);
+    let y0 = i32(s0.y);
+    let i00 = clamp_xy(x0, y0, w, h);
+    let i10 = clamp_xy(x0 + 1, y0, w, h);
+    let i01 = clamp_xy(x0, y0 + 1, w, h);
+    let i11 = clamp_xy(x0 + 1, y0 + 1, w, h);
+    var c00: vec4<f32>;
+    var c10: vec4<f32>;
+    var c01: vec4<f32>;
+    var c11: vec4<f32>;
+    if image == 0u {
+        c00 = image_a[i00];
+        c10 = image_a[i10];
+        c01 = image_a[i01];
+        c11 = image_a[i11];
+    } else {
+        c00 = image_b[i00];
+        c10 = image_b[i10];
+        c01 = image_b[i01];
+        c11 = image_b[i11];
+    }
+    let top = c00 + (c10 - c00) * a.x;
+    let bottom = c01 + (c11 - c01) * a.x;
+    return top + (bottom - top) * a.y;
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let w = params.width;
+    let h = params.height;
+    if id.x >= w || id.y >= h || id.z > 1u {
+        return;
+    }
+    let i = id.y * w + id.x;
+    if (id.z == 0u && params.use_a == 0u) || (id.z == 1u && params.use_b == 0u) {
+        return;
+    }
+    var colour: vec4<f32>;
+    if id.z == 0u {
+        colour = image_a[i];
+    } else {
+        colour = image_b[i];
+    }
+    let key = keys[id.z * w * h + i];
+    if params.target_mode != 0u {
+        let dst = targets[id.z * w * h + i];
+        let m = dst.z;
+        let sub = sub_samples(m);
+        if sub == 1u {
+            accumulate(dst.xy, colour, key, id.z);
+            return;
+        }
+        let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+        for (var v = 0u; v < sub; v++) {
+            for (var u = 0u; u < sub; u++) {
+                let d = sub_offset(u, v, sub);
+                accumulate(dst.xy + m * d, sample_source(id.z, p + d), key, id.z);
+            }
+        }
+        return;
+    }
+    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    if id.z == 0u {
+        pos += params.scale_a * flow_ab[i];
+    } else {
+        pos += params.scale_b * flow_ba[i];
+    }
+    accumulate(pos, colour, key, id.z);
 }

@@ -1,7 +1,8 @@
 // Depth test of the forward splats: A's pixels at p + scale_a·F_AB(p) and B's at
-// p + scale_b·F_BA(p) write their key with atomicMax into one shared z-buffer over their bilinear
-// footprint. Only footprint pixels with at least `depth_min_weight` enter the test, so the thin
-// tails of a foreground surface do not claim background pixels beside it.
+// p + scale_b·F_BA(p) (or, in target mode, at the per-pixel targets of the close-up) write their
+// key with atomicMax into one shared z-buffer over their bilinear footprint. Only footprint
+// pixels with at least `depth_min_weight` enter the test, so the thin tails of a foreground
+// surface do not claim background pixels beside it.
 #import view_params
 
 @group(0) @binding(0) var<uniform> params: ViewPassParams;
@@ -9,6 +10,24 @@
 @group(0) @binding(2) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> keys: array<u32>;
 @group(0) @binding(4) var<storage, read_write> depth: array<atomic<u32>>;
+// Target mode only: per source pixel of A then B, (target x, target y, magnification, unused).
+@group(0) @binding(5) var<storage, read> targets: array<vec4<f32>>;
+
+fn depth_test(pos: vec2<f32>, key: u32) {
+    let w = params.width;
+    let h = params.height;
+    if !on_canvas(pos, w, h) {
+        return;
+    }
+    let fp = footprint(pos);
+    for (var k = 0u; k < 4u; k++) {
+        let j = footprint_index(fp, k, w, h);
+        let wt = footprint_weight(fp, k);
+        if j >= 0 && wt > 0.0 && wt >= params.depth_min_weight {
+            atomicMax(&depth[u32(j)], key);
+        }
+    }
+}
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -18,28 +37,26 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let i = id.y * w + id.x;
-    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
-    if id.z == 0u {
-        if params.use_a == 0u {
-            return;
-        }
-        pos += params.scale_a * flow_ab[i];
-    } else {
-        if params.use_b == 0u {
-            return;
-        }
-        pos += params.scale_b * flow_ba[i];
-    }
-    if !on_canvas(pos, w, h) {
+    if (id.z == 0u && params.use_a == 0u) || (id.z == 1u && params.use_b == 0u) {
         return;
     }
     let key = keys[id.z * w * h + i];
-    let fp = footprint(pos);
-    for (var k = 0u; k < 4u; k++) {
-        let j = footprint_index(fp, k, w, h);
-        let wt = footprint_weight(fp, k);
-        if j >= 0 && wt > 0.0 && wt >= params.depth_min_weight {
-            atomicMax(&depth[u32(j)], key);
+    if params.target_mode != 0u {
+        let dst = targets[id.z * w * h + i];
+        let m = dst.z;
+        let sub = sub_samples(m);
+        for (var v = 0u; v < sub; v++) {
+            for (var u = 0u; u < sub; u++) {
+                depth_test(dst.xy + m * sub_offset(u, v, sub), key);
+            }
         }
+        return;
     }
+    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    if id.z == 0u {
+        pos += params.scale_a * flow_ab[i];
+    } else {
+        pos += params.scale_b * flow_ba[i];
+    }
+    depth_test(pos, key);
 }

@@ -121,7 +121,8 @@ pub struct ViewPassParams {
     pub depth_min_weight: f32,
     pub vis_abs: f32,
     pub vis_rel: f32,
-    pub _pad0: f32,
+    /// 0: splat by the scaled flow (views); 1: splat to a per-pixel targets buffer (close-up).
+    pub target_mode: u32,
     pub _pad1: f32,
     pub _pad2: f32,
 }
@@ -141,3 +142,36 @@ pub struct HoleLevelParams {
     pub _pad2: f32,
 }
 const _: () = assert!(std::mem::size_of::<HoleLevelParams>() == 32);
+
+/// Keep in sync with `ZoomPassParams` in shaders/shared/zoom_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ZoomPassParams {
+    pub width: u32,
+    pub height: u32,
+    pub bins: u32,
+    pub op: u32,
+    pub radius: u32,
+    pub thresholds_len: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub scale_a: f32,
+    pub scale_b: f32,
+    pub dir_x: f32,
+    pub dir_y: f32,
+    pub hist_lo: f32,
+    pub hist_hi: f32,
+    pub cx: f32,
+    pub cy: f32,
+    pub centre_radius: f32,
+    pub zoom: f32,
+    pub parallax_c: f32,
+    pub m_max: f32,
+    pub m_min: f32,
+    pub _pad2: f32,
+    pub _pad3: f32,
+    pub _pad4: f32,
+    /// Ascending layer thresholds (parallax, px), `thresholds_len` of them.
+    pub thresholds: [[f32; 4]; 2],
+}
+const _: () = assert!(std::mem::size_of::<ZoomPassParams>() == 128);

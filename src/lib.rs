@@ -16,6 +16,7 @@ pub mod scene;
 pub mod sequence;
 pub mod types;
 pub mod views;
+pub mod zoom;
 
 pub use error::{Error, Result};
 pub use gpu::{Gpu, GpuError, GpuOptions};

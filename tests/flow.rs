@@ -5,7 +5,7 @@ mod common;
 
 use closeup::eval::flow_errors;
 use closeup::flow::reference::cpu_lk_level;
-use closeup::flow::{FlowParams, TrackStatus};
+use closeup::flow::{FlowParams, Normalise, TrackStatus};
 use closeup::{FlowField, Image, Mask};
 
 /// Texture with structure at several scales and orientations, defined everywhere so it can be
@@ -85,6 +85,8 @@ fn gpu_lk_step_matches_reference() {
         iterations: 3,
         median: false,
         smoothing_iterations: 0,
+        // The reference works on the luma as given.
+        normalise: Normalise::Off,
         ..FlowParams::default()
     };
     let out = r.flow(&a, &b, &params).unwrap();
@@ -97,7 +99,10 @@ fn gpu_lk_step_matches_reference() {
         .zip(&reference)
         .map(|(g, c)| (g[0] - c[0]).abs().max((g[1] - c[1]).abs()))
         .fold(0.0f32, f32::max);
-    assert!(max_err <= 0.05, "GPU vs reference LK: max error {max_err} px");
+    assert!(
+        max_err <= 0.05,
+        "GPU vs reference LK: max error {max_err} px"
+    );
     // The step really moved the flow towards the truth, so the comparison is not trivial.
     let mean_u: f32 = reference.iter().map(|f| f[0]).sum::<f32>() / reference.len() as f32;
     assert!(mean_u > 0.4, "reference flow barely moved: mean u {mean_u}");
@@ -109,7 +114,10 @@ fn two_layer_scene_accuracy_floor() {
     let (a, b, gt, occ) = two_layers(160, 120);
     let out = r.flow(&a, &b, &FlowParams::default()).unwrap();
     let e = flow_errors(&out.forward, &gt, Some(&occ));
-    eprintln!("two layers 160x120: AEPE {:.3} px, outliers {:.4}", e.aepe, e.outlier_rate);
+    eprintln!(
+        "two layers 160x120: AEPE {:.3} px, outliers {:.4}",
+        e.aepe, e.outlier_rate
+    );
     assert!(e.aepe < 0.5, "AEPE {}", e.aepe);
     assert!(e.outlier_rate < 0.05, "outliers {}", e.outlier_rate);
     // Backward flow of this scene: the negated layer motions.
@@ -124,7 +132,10 @@ fn two_layer_scene_accuracy_floor() {
             hit += usize::from(*est);
         }
     }
-    assert!(total > 0 && hit * 3 >= total, "occlusion recall {hit}/{total}");
+    assert!(
+        total > 0 && hit * 3 >= total,
+        "occlusion recall {hit}/{total}"
+    );
 }
 
 #[test]
@@ -135,12 +146,18 @@ fn flow_is_bit_identical_across_runs() {
     let one = r.flow(&a, &b, &params).unwrap();
     let two = r.flow(&a, &b, &params).unwrap();
     let bits = |f: &FlowField| -> Vec<u32> {
-        f.vectors.iter().flat_map(|v| [v[0].to_bits(), v[1].to_bits()]).collect()
+        f.vectors
+            .iter()
+            .flat_map(|v| [v[0].to_bits(), v[1].to_bits()])
+            .collect()
     };
     assert_eq!(bits(&one.forward), bits(&two.forward));
     assert_eq!(bits(&one.backward), bits(&two.backward));
     let cbits = |c: &[f32]| c.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    assert_eq!(cbits(&one.confidence_forward), cbits(&two.confidence_forward));
+    assert_eq!(
+        cbits(&one.confidence_forward),
+        cbits(&two.confidence_forward)
+    );
 }
 
 #[test]

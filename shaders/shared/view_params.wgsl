@@ -16,7 +16,9 @@ struct ViewPassParams {
     depth_min_weight: f32,
     vis_abs: f32,
     vis_rel: f32,
-    _pad0: f32,
+    // 0: splat to p + scale·F (views); 1: splat to the per-pixel targets buffer (close-up),
+    // each source pixel as a grid of sub-samples covering its magnified footprint.
+    target_mode: u32,
     _pad1: f32,
     _pad2: f32,
 }
@@ -98,4 +100,20 @@ fn footprint_index(fp: Footprint, k: u32, w: u32, h: u32) -> i32 {
 // Splats far outside the frame are skipped before the float-to-int conversion can overflow.
 fn on_canvas(pos: vec2<f32>, w: u32, h: u32) -> bool {
     return pos.x > -1.0 && pos.y > -1.0 && pos.x < f32(w) + 1.0 && pos.y < f32(h) + 1.0;
+}
+
+// Most sub-samples per side of one source pixel in target mode: a pixel magnified by m covers
+// m × m target pixels, and sub-samples further apart than one target pixel would leave cracks.
+const MAX_SUB: u32 = 4u;
+
+// Sub-samples per side for a pixel magnified by `m` (1 when it is not magnified, so an
+// unmagnified target splats exactly like a view).
+fn sub_samples(m: f32) -> u32 {
+    return clamp(u32(ceil(m - 1.0e-4)), 1u, MAX_SUB);
+}
+
+// Offset (source pixels) of sub-sample (u, v) of `sub` × `sub` from the pixel centre.
+fn sub_offset(u: u32, v: u32, sub: u32) -> vec2<f32> {
+    let k = f32(sub);
+    return (vec2<f32>(f32(u), f32(v)) + vec2<f32>(0.5)) / k - vec2<f32>(0.5);
 }

@@ -77,7 +77,11 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     for s in &steps {
         println!("  {:<34} {:>7.2} s", s.name, s.seconds);
     }
-    println!("  {:<34} {:>7.2} s", "total", started.elapsed().as_secs_f64());
+    println!(
+        "  {:<34} {:>7.2} s",
+        "total",
+        started.elapsed().as_secs_f64()
+    );
     println!("outputs:");
     for o in &outputs {
         println!("  {}", display(o));

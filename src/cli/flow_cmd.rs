@@ -132,7 +132,8 @@ pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
         io::write_flo(path, &out.backward).map_err(anyhow::Error::from)?;
     }
     if let Some(path) = &args.viz {
-        io::write_png(path, &io::flow_to_colour(&out.forward, None)).map_err(anyhow::Error::from)?;
+        io::write_png(path, &io::flow_to_colour(&out.forward, None))
+            .map_err(anyhow::Error::from)?;
     }
     if let Some(path) = &args.confidence {
         let mut img = Image::filled(a.width, a.height, [0.0, 0.0, 0.0, 1.0]);
@@ -145,7 +146,11 @@ pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
         for t in &out.timings {
             println!("{:<28} {:8.2} ms", t.name, t.gpu_ms);
         }
-        println!("{:<28} {:8.2} ms", "wall (incl. upload, readback)", elapsed.as_secs_f64() * 1e3);
+        println!(
+            "{:<28} {:8.2} ms",
+            "wall (incl. upload, readback)",
+            elapsed.as_secs_f64() * 1e3
+        );
     } else if !global.quiet {
         let occluded = out.occlusion_forward.values.iter().filter(|v| **v).count();
         eprintln!(

@@ -26,12 +26,18 @@ pub fn run(global: &GlobalArgs, args: InfoArgs) -> CliResult {
     println!("timestamps     {}", yes_no(report.timestamp_queries));
     println!("pipeline cache {}", yes_no(report.pipeline_cache));
     println!("subgroups      {}", yes_no(report.subgroups));
-    println!("max 2-D texture           {}", report.max_texture_dimension_2d);
+    println!(
+        "max 2-D texture           {}",
+        report.max_texture_dimension_2d
+    );
     println!(
         "max storage binding       {} MiB",
         report.max_storage_buffer_binding_size >> 20
     );
-    println!("max buffer                {} MiB", report.max_buffer_size >> 20);
+    println!(
+        "max buffer                {} MiB",
+        report.max_buffer_size >> 20
+    );
     println!(
         "max workgroup invocations {}",
         report.max_compute_invocations_per_workgroup

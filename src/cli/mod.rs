@@ -1,9 +1,11 @@
 //! Argument parsing and the subcommands.
 
 mod demo_cmd;
+mod colour_cmd;
 mod eval_cmd;
 mod flow_cmd;
 mod info;
+mod register_cmd;
 mod interpolate_cmd;
 mod scene_cmd;
 mod sequence_cmd;
@@ -78,6 +80,10 @@ pub enum Command {
     Flow(flow_cmd::FlowArgs),
     /// Virtual views at t between (or beyond) the two photographs (the paper's Fig. 4).
     Interpolate(interpolate_cmd::InterpolateArgs),
+    /// Colour correction of B towards A (3-section transfer function LUT).
+    Colour(colour_cmd::ColourArgs),
+    /// Register B onto A's image plane (homography), removing camera rotation.
+    Register(register_cmd::RegisterArgs),
 }
 
 pub fn run(cli: Cli) -> CliResult {
@@ -88,6 +94,8 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Demo(args) => demo_cmd::run(&cli.global, args),
         Command::Sequence(args) => sequence_cmd::run(&cli.global, args),
         Command::Flow(args) => flow_cmd::run(&cli.global, args),
+        Command::Colour(args) => colour_cmd::run(&cli.global, args),
+        Command::Register(args) => register_cmd::run(&cli.global, args),
         Command::Interpolate(args) => interpolate_cmd::run(&cli.global, args),
     }
 }

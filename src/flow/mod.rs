@@ -52,8 +52,13 @@ pub struct FlowParams {
     pub smoothing_iterations: u32,
     pub smoothing_radius: u32,
     pub smoothing_sigma: f32,
-    /// Colour distance (RGB in [0, 1]) at which the filter's weight falls to 1/√e.
+    /// Luma distance at which the filter's weight falls to 1/√e.
     pub colour_sigma: f32,
+    /// Smallest eigenvalue of the window's structure tensor at which confidence is halved
+    /// (0 = trust textureless windows as much as textured ones).
+    pub texture_threshold: f32,
+    /// How both lumas are normalised before the flow, against exposure differences.
+    pub normalise: Normalise,
 }
 
 impl Default for FlowParams {
@@ -61,7 +66,7 @@ impl Default for FlowParams {
         Self {
             levels: 8,
             min_level_side: 16,
-            finest_level: 0,
+            finest_level: 1,
             window_radius: 4,
             window_sigma: 2.0,
             iterations: 4,
@@ -73,6 +78,8 @@ impl Default for FlowParams {
             smoothing_radius: 3,
             smoothing_sigma: 2.0,
             colour_sigma: 0.06,
+            texture_threshold: 2e-5,
+            normalise: Normalise::MeanStd,
         }
     }
 }
@@ -103,6 +110,9 @@ impl FlowParams {
         }
         if !(self.regularisation.is_finite() && self.regularisation >= 0.0) {
             return bad("regularisation must be a non-negative number");
+        }
+        if !(self.texture_threshold.is_finite() && self.texture_threshold >= 0.0) {
+            return bad("texture threshold must be a non-negative number");
         }
         if self.iterations > 100 || self.smoothing_iterations > 100 {
             return bad("at most 100 iterations");
@@ -135,7 +145,8 @@ pub struct FlowPasses {
     median: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
     fb_check: wgpu::ComputePipeline,
-    fill: wgpu::ComputePipeline,
+    fill_h: wgpu::ComputePipeline,
+    fill_v: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     sparse: sparse::SparsePasses,
@@ -155,7 +166,8 @@ impl PassSet for FlowPasses {
             median: gpu.compute_pipeline("flow_median", "main")?,
             upsample: gpu.compute_pipeline("flow_upsample", "main")?,
             fb_check: gpu.compute_pipeline("flow_fb_check", "main")?,
-            fill: gpu.compute_pipeline("flow_fill", "main")?,
+            fill_h: gpu.compute_pipeline("flow_fill", "horizontal")?,
+            fill_v: gpu.compute_pipeline("flow_fill", "vertical")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             sparse: sparse::SparsePasses::new(gpu)?,
@@ -171,27 +183,24 @@ struct PoolKey {
     min_side: u32,
     finest: u32,
     median: bool,
+    /// Whether the fill leaves a level's flow in the other buffer (it does not: each iteration
+    /// is a horizontal and a vertical half, there and back).
+    fill_odd: bool,
 }
 
 /// Everything of one direction at every level.
 struct Direction {
-    /// Per level: the flow being solved, and the median's output.
+    /// Per level: the flow being solved, and the median's / fill's other buffer.
     flow: Vec<wgpu::Buffer>,
     flow_alt: Vec<wgpu::Buffer>,
     confidence: wgpu::Buffer,
-    levels: Vec<LevelBinds>,
-    /// Upsampling from the finest LK level to full resolution (when `finest > 0`).
-    upsample_full: Option<wgpu::BindGroup>,
-    /// Needs both directions' buffers, so it is bound after both exist.
-    fb_check: Option<wgpu::BindGroup>,
-    /// Fill ping-pong at level 0: result → other, other → result.
-    fill: [wgpu::BindGroup; 2],
-    /// Which level-0 buffer holds the flow before the fill (0 = `flow[0]`, 1 = `flow_alt[0]`).
-    result0: usize,
+    /// Indexed by level; `None` for levels that are not visited.
+    levels: Vec<Option<LevelBinds>>,
+    /// Which buffer holds the final flow of level 0 (0 = `flow[0]`, 1 = `flow_alt[0]`).
+    final0: usize,
 }
 
-struct LevelBinds {
-    upsample: Option<wgpu::BindGroup>,
+struct LkBinds {
     gradients: wgpu::BindGroup,
     tensor_h: wgpu::BindGroup,
     tensor_v: wgpu::BindGroup,
@@ -201,29 +210,49 @@ struct LevelBinds {
     median: Option<wgpu::BindGroup>,
 }
 
+struct LevelBinds {
+    /// From the previous visited (coarser) level; `None` at the coarsest, which starts at zero.
+    upsample: Option<wgpu::BindGroup>,
+    /// `None` at full resolution when LK stops at a coarser level.
+    lk: Option<LkBinds>,
+    /// Bound to the other direction's flow; filled in once both directions exist.
+    fb_check: Option<wgpu::BindGroup>,
+    /// Fill halves: horizontal solved → other, vertical other → solved.
+    fill: [wgpu::BindGroup; 2],
+    /// Buffer holding the flow before the fill (0 = `flow`, 1 = `flow_alt`).
+    solved: usize,
+}
+
 struct FlowResources {
     sizes: Vec<(u32, u32)>,
+    /// Visited levels, coarse to fine.
+    order: Vec<usize>,
     pyramids: [Pyramid; 2],
-    guides: [wgpu::Buffer; 2],
     params: Vec<wgpu::Buffer>,
     dirs: [Direction; 2],
     timer: Timer,
 }
 
+/// Levels visited, coarse to fine: LK from the coarsest to `finest`, then full resolution.
+fn visit_order(n: usize, finest: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (finest..n).rev().collect();
+    if finest > 0 {
+        order.push(0);
+    }
+    order
+}
+
 impl FlowPasses {
     fn allocate(&self, gpu: &Gpu, key: PoolKey) -> FlowResources {
         let sizes = level_sizes(key.width, key.height, key.min_side, key.levels);
-        let finest = (key.finest as usize).min(sizes.len() - 1);
         let n = sizes.len();
+        let finest = (key.finest as usize).min(n - 1);
+        let order = visit_order(n, finest);
         let px = |(w, h): (u32, u32)| w as u64 * h as u64;
         let full = px(sizes[0]);
         let pyramids = [
             self.pyramid.allocate(gpu, "flow pyramid A", &sizes),
             self.pyramid.allocate(gpu, "flow pyramid B", &sizes),
-        ];
-        let guides = [
-            gpu.storage_buffer("flow guide A", full * 16),
-            gpu.storage_buffer("flow guide B", full * 16),
         ];
         let params: Vec<wgpu::Buffer> = (0..n)
             .map(|l| {
@@ -233,13 +262,18 @@ impl FlowPasses {
                 )
             })
             .collect();
+        let tensors = [
+            gpu.storage_buffer("flow A→B tensor", full * 16),
+            gpu.storage_buffer("flow B→A tensor", full * 16),
+        ];
         let make_dir = |d: usize| -> Direction {
             let name = ["A→B", "B→A"][d];
             let (tpl, tgt) = (&pyramids[d], &pyramids[1 - d]);
+            let tensor = &tensors[d];
             let grad = gpu.storage_buffer(&format!("flow {name} gradients"), full * 8);
             let scratch = gpu.storage_buffer(&format!("flow {name} products"), full * 16);
             let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), full * 16);
-            let tensor = gpu.storage_buffer(&format!("flow {name} tensor"), full * 16);
+            let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), full * 4);
             let flow: Vec<wgpu::Buffer> = (0..n)
                 .map(|l| gpu.storage_buffer(&format!("flow {name} level {l}"), px(sizes[l]) * 8))
                 .collect();
@@ -248,19 +282,18 @@ impl FlowPasses {
                     gpu.storage_buffer(&format!("flow {name} level {l} alt"), px(sizes[l]) * 8)
                 })
                 .collect();
-            let result = |l: usize| if key.median { &flow_alt[l] } else { &flow[l] };
-            let mut levels = Vec::new();
-            for l in finest..n {
+            let mut levels: Vec<Option<LevelBinds>> = (0..n).map(|_| None).collect();
+            let mut previous_final: Option<&wgpu::Buffer> = None;
+            let mut final0 = 0;
+            for &l in &order {
                 let p = &params[l];
                 let label = |s: &str| format!("flow {name} level {l} {s}");
-                levels.push(LevelBinds {
-                    upsample: (l + 1 < n).then(|| {
-                        gpu.bind_buffers(
-                            &label("upsample"),
-                            &self.upsample,
-                            &[p, result(l + 1), &flow[l]],
-                        )
-                    }),
+                let bufs = [&flow[l], &flow_alt[l]];
+                let upsample = previous_final.map(|src| {
+                    gpu.bind_buffers(&label("upsample"), &self.upsample, &[p, src, &flow[l]])
+                });
+                let has_lk = l >= finest;
+                let lk = has_lk.then(|| LkBinds {
                     gradients: gpu.bind_buffers(
                         &label("gradients"),
                         &self.gradients,
@@ -274,7 +307,7 @@ impl FlowPasses {
                     tensor_v: gpu.bind_buffers(
                         &label("tensor v"),
                         &self.blur_v,
-                        &[p, &tmp, &tensor],
+                        &[p, &tmp, tensor],
                     ),
                     residual: gpu.bind_buffers(
                         &label("residual"),
@@ -296,7 +329,7 @@ impl FlowPasses {
                     solve: gpu.bind_buffers(
                         &label("solve"),
                         &self.solve,
-                        &[p, &tensor, &tmp, &flow[l]],
+                        &[p, tensor, &tmp, &flow[l]],
                     ),
                     median: key.median.then(|| {
                         gpu.bind_buffers(
@@ -306,58 +339,67 @@ impl FlowPasses {
                         )
                     }),
                 });
+                let solved = usize::from(has_lk && key.median);
+                let (r, o) = (bufs[solved], bufs[1 - solved]);
+                let guide = &tpl.levels[l].buffer;
+                let fill = [
+                    gpu.bind_buffers(
+                        &label("fill 0"),
+                        &self.fill_h,
+                        &[p, r, &confidence, guide, o],
+                    ),
+                    gpu.bind_buffers(
+                        &label("fill 1"),
+                        &self.fill_v,
+                        &[p, o, &confidence, guide, r],
+                    ),
+                ];
+                let fin = (solved + usize::from(key.fill_odd)) % 2;
+                previous_final = Some(bufs[fin]);
+                if l == 0 {
+                    final0 = fin;
+                }
+                levels[l] = Some(LevelBinds {
+                    upsample,
+                    lk,
+                    fb_check: None,
+                    fill,
+                    solved,
+                });
             }
-            let (upsample_full, result0) = if finest > 0 {
-                let bg = gpu.bind_buffers(
-                    &format!("flow {name} upsample to full"),
-                    &self.upsample,
-                    &[&params[0], result(finest), &flow[0]],
-                );
-                (Some(bg), 0)
-            } else {
-                (None, usize::from(key.median))
-            };
-            let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), full * 4);
-            let bufs0 = [&flow[0], &flow_alt[0]];
-            let (r, o) = (bufs0[result0], bufs0[1 - result0]);
-            let fill = [
-                gpu.bind_buffers(
-                    &format!("flow {name} fill 0"),
-                    &self.fill,
-                    &[&params[0], r, &confidence, &guides[d], o],
-                ),
-                gpu.bind_buffers(
-                    &format!("flow {name} fill 1"),
-                    &self.fill,
-                    &[&params[0], o, &confidence, &guides[d], r],
-                ),
-            ];
             Direction {
                 flow,
                 flow_alt,
                 confidence,
                 levels,
-                upsample_full,
-                fb_check: None,
-                fill,
-                result0,
+                final0,
             }
         };
         let mut dirs = [make_dir(0), make_dir(1)];
-        for d in 0..2 {
-            let own = [&dirs[d].flow[0], &dirs[d].flow_alt[0]][dirs[d].result0];
-            let other = [&dirs[1 - d].flow[0], &dirs[1 - d].flow_alt[0]][dirs[1 - d].result0];
-            let bg = gpu.bind_buffers(
-                &format!("flow fb check {d}"),
-                &self.fb_check,
-                &[&params[0], own, other, &dirs[d].confidence],
-            );
-            dirs[d].fb_check = Some(bg);
+        for &l in &order {
+            for d in 0..2 {
+                let solved = dirs[d].levels[l].as_ref().expect("visited").solved;
+                fn pick(dir: &Direction, l: usize, solved: usize) -> &wgpu::Buffer {
+                    [&dir.flow[l], &dir.flow_alt[l]][solved]
+                }
+                let bg = gpu.bind_buffers(
+                    &format!("flow fb check {d} level {l}"),
+                    &self.fb_check,
+                    &[
+                        &params[l],
+                        pick(&dirs[d], l, solved),
+                        pick(&dirs[1 - d], l, solved),
+                        &dirs[d].confidence,
+                        &tensors[d],
+                    ],
+                );
+                dirs[d].levels[l].as_mut().expect("visited").fb_check = Some(bg);
+            }
         }
         FlowResources {
             sizes,
+            order,
             pyramids,
-            guides,
             params,
             dirs,
             timer: Timer::new(gpu, 256),
@@ -382,7 +424,8 @@ impl FlowPasses {
             coarse_height: coarse.1,
             radius: params.window_radius,
             fill_radius: params.smoothing_radius,
-            count: 0,
+            // The texture term needs this level's tensor, which exists where LK ran.
+            count: u32::from(l >= finest && params.texture_threshold > 0.0),
             iterations: params.iterations,
             sigma: params.window_sigma,
             lambda: params.regularisation,
@@ -390,8 +433,16 @@ impl FlowPasses {
             fb_threshold: params.fb_threshold,
             colour_sigma: params.colour_sigma,
             fill_sigma: params.smoothing_sigma,
-            min_eigen: 0.0,
+            min_eigen: params.texture_threshold,
             _pad1: 0.0,
+            window: pack_weights(&reference::window(
+                params.window_radius,
+                params.window_sigma,
+            )),
+            fill_window: pack_weights(&fill_weights(
+                params.smoothing_radius,
+                params.smoothing_sigma,
+            )),
         }
     }
 
@@ -403,20 +454,20 @@ impl FlowPasses {
         params: &FlowParams,
     ) {
         let sizes = res.sizes.clone();
-        let n = sizes.len();
-        let finest = (params.finest_level as usize).min(n - 1);
         let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, bg, (w, h): (u32, u32)| {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, bg, &[]);
             pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
         };
+        let coarsest = res.order[0];
         for d in 0..2 {
-            encoder.clear_buffer(&res.dirs[d].flow[n - 1], 0, None);
+            encoder.clear_buffer(&res.dirs[d].flow[coarsest], 0, None);
         }
         let FlowResources {
             pyramids,
             dirs,
             timer,
+            order,
             ..
         } = res;
         {
@@ -427,10 +478,10 @@ impl FlowPasses {
             self.pyramid.record(&mut pass, &pyramids[0]);
             self.pyramid.record(&mut pass, &pyramids[1]);
         }
-        for l in (finest..n).rev() {
+        for &l in order.iter() {
             let size = sizes[l];
             for dir in dirs.iter() {
-                let lb = &dir.levels[l - finest];
+                let lb = dir.levels[l].as_ref().expect("visited");
                 if let Some(bg) = &lb.upsample {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some("flow upsample"),
@@ -438,14 +489,15 @@ impl FlowPasses {
                     });
                     dispatch(&mut pass, &self.upsample, bg, size);
                 }
+                let Some(lk) = &lb.lk else { continue };
                 {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some("flow tensor"),
                         timestamp_writes: timer.pass_writes("flow tensor"),
                     });
-                    dispatch(&mut pass, &self.gradients, &lb.gradients, size);
-                    dispatch(&mut pass, &self.blur_h, &lb.tensor_h, size);
-                    dispatch(&mut pass, &self.blur_v, &lb.tensor_v, size);
+                    dispatch(&mut pass, &self.gradients, &lk.gradients, size);
+                    dispatch(&mut pass, &self.blur_h, &lk.tensor_h, size);
+                    dispatch(&mut pass, &self.blur_v, &lk.tensor_v, size);
                 }
                 {
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -453,47 +505,57 @@ impl FlowPasses {
                         timestamp_writes: timer.pass_writes("flow lk"),
                     });
                     for _ in 0..params.iterations {
-                        dispatch(&mut pass, &self.residual, &lb.residual, size);
-                        dispatch(&mut pass, &self.blur_h, &lb.mismatch_h, size);
-                        dispatch(&mut pass, &self.solve, &lb.solve, size);
+                        dispatch(&mut pass, &self.residual, &lk.residual, size);
+                        dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, size);
+                        dispatch(&mut pass, &self.solve, &lk.solve, size);
+                    }
+                    if let Some(bg) = &lk.median {
+                        dispatch(&mut pass, &self.median, bg, size);
                     }
                 }
-                if let Some(bg) = &lb.median {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("flow median"),
-                        timestamp_writes: timer.pass_writes("flow median"),
-                    });
-                    dispatch(&mut pass, &self.median, bg, size);
+            }
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("flow fb check and fill"),
+                timestamp_writes: timer.pass_writes("flow fb check and fill"),
+            });
+            for dir in dirs.iter() {
+                let lb = dir.levels[l].as_ref().expect("visited");
+                if let Some(bg) = &lb.fb_check {
+                    dispatch(&mut pass, &self.fb_check, bg, size);
                 }
             }
-        }
-        let full = sizes[0];
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("flow fb check and fill"),
-            timestamp_writes: timer.pass_writes("flow fb check and fill"),
-        });
-        for dir in dirs.iter() {
-            if let Some(bg) = &dir.upsample_full {
-                dispatch(&mut pass, &self.upsample, bg, full);
-            }
-        }
-        for dir in dirs.iter() {
-            if let Some(bg) = &dir.fb_check {
-                dispatch(&mut pass, &self.fb_check, bg, full);
-            }
-        }
-        for dir in dirs.iter() {
-            for i in 0..params.smoothing_iterations as usize {
-                dispatch(&mut pass, &self.fill, &dir.fill[i % 2], full);
+            for dir in dirs.iter() {
+                let lb = dir.levels[l].as_ref().expect("visited");
+                for _ in 0..params.smoothing_iterations {
+                    dispatch(&mut pass, &self.fill_h, &lb.fill[0], size);
+                    dispatch(&mut pass, &self.fill_v, &lb.fill[1], size);
+                }
             }
         }
     }
 }
 
+/// The centre-and-right half of a symmetric 1-D window, packed for the uniform.
+fn pack_weights<const N: usize>(full: &[f32]) -> [[f32; 4]; N] {
+    let r = full.len() / 2;
+    let mut out = [[0.0f32; 4]; N];
+    for (k, w) in full[r..].iter().enumerate().take(N * 4) {
+        out[k / 4][k % 4] = *w;
+    }
+    out
+}
+
+/// Unnormalised spatial Gaussian of the fill (the fill divides by its total weight anyway).
+fn fill_weights(radius: u32, sigma: f32) -> Vec<f32> {
+    let r = radius as i32;
+    (-r..=r)
+        .map(|k| (-((k * k) as f32) / (2.0 * sigma * sigma)).exp())
+        .collect()
+}
+
 /// The level-0 buffer that holds a direction's final flow.
-fn final_buffer(dir: &Direction, smoothing_iterations: u32) -> &wgpu::Buffer {
-    let bufs = [&dir.flow[0], &dir.flow_alt[0]];
-    bufs[(dir.result0 + smoothing_iterations as usize) % 2]
+fn final_buffer(dir: &Direction) -> &wgpu::Buffer {
+    [&dir.flow[0], &dir.flow_alt[0]][dir.final0]
 }
 
 fn check_pair(a: (u32, u32), b: (u32, u32)) -> Result<()> {
@@ -525,19 +587,10 @@ impl Renderer {
     /// Dense flow A→B and B→A with confidences and occlusion masks.
     pub fn flow(&self, a: &Image, b: &Image, params: &FlowParams) -> Result<FlowOutput> {
         check_pair((a.width, a.height), (b.width, b.height))?;
-        self.flow_inner(
-            a.width,
-            a.height,
-            &a.luma(),
-            &b.luma(),
-            &a.pixels,
-            &b.pixels,
-            params,
-        )
+        self.flow_inner(a.width, a.height, &a.luma(), &b.luma(), params)
     }
 
-    /// Dense flow of two grey images (values in [0, 1]); the guide of the edge-aware filter is
-    /// the grey value itself.
+    /// Dense flow of two grey images (values in [0, 1]).
     pub fn flow_luma(
         &self,
         a: &[f32],
@@ -555,19 +608,15 @@ impl Renderer {
                 b.len()
             )));
         }
-        let grey = |v: &[f32]| v.iter().map(|&x| [x, x, x, 1.0]).collect::<Vec<_>>();
-        self.flow_inner(width, height, a, b, &grey(a), &grey(b), params)
+        self.flow_inner(width, height, a, b, params)
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn flow_inner(
         &self,
         width: u32,
         height: u32,
         luma_a: &[f32],
         luma_b: &[f32],
-        rgba_a: &[[f32; 4]],
-        rgba_b: &[[f32; 4]],
         params: &FlowParams,
     ) -> Result<FlowOutput> {
         params.validate()?;
@@ -581,6 +630,7 @@ impl Renderer {
             min_side: params.min_level_side.max(4),
             finest: params.finest_level,
             median: params.median,
+            fill_odd: false,
         };
         let mut pool = passes.pool.lock().unwrap_or_else(|p| p.into_inner());
         let index = match pool.iter().position(|(k, _)| *k == key) {
@@ -600,20 +650,21 @@ impl Renderer {
             let p = FlowPasses::level_params(params, &res.sizes, finest, l);
             gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
         }
+        let (luma_a, luma_b) = match params.normalise {
+            Normalise::Off => (luma_a.to_vec(), luma_b.to_vec()),
+            Normalise::MeanStd => (standardise(luma_a), standardise(luma_b)),
+            Normalise::Histogram => (equalise(luma_a), equalise(luma_b)),
+        };
         gpu.queue.write_buffer(
             &res.pyramids[0].levels[0].buffer,
             0,
-            bytemuck::cast_slice(luma_a),
+            bytemuck::cast_slice(&luma_a),
         );
         gpu.queue.write_buffer(
             &res.pyramids[1].levels[0].buffer,
             0,
-            bytemuck::cast_slice(luma_b),
+            bytemuck::cast_slice(&luma_b),
         );
-        gpu.queue
-            .write_buffer(&res.guides[0], 0, bytemuck::cast_slice(rgba_a));
-        gpu.queue
-            .write_buffer(&res.guides[1], 0, bytemuck::cast_slice(rgba_b));
 
         res.timer.reset();
         let mut encoder = gpu
@@ -627,7 +678,7 @@ impl Renderer {
         let timings = res.timer.results(gpu);
 
         let read_flow = |d: usize| -> Result<FlowField> {
-            let buf = final_buffer(&res.dirs[d], params.smoothing_iterations);
+            let buf = final_buffer(&res.dirs[d]);
             Ok(to_flow(width, height, gpu.read_buffer(buf)?))
         };
         let forward = read_flow(0)?;
@@ -658,3 +709,61 @@ impl Renderer {
 
 /// Confidence exp(−(e/threshold)²) below 1/e means e > threshold: the pixel counts occluded.
 pub const OCCLUDED_BELOW: f32 = 0.367_879_44;
+
+/// Exposure normalisation of the lumas before the flow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Normalise {
+    Off,
+    /// Same mean and standard deviation for both: exact for a gain and offset, close for a
+    /// moderate gamma, and it leaves the shape of the histogram (so the gradients) alone.
+    MeanStd,
+    /// Histogram equalisation: blind to any global monotone tone curve, but it reshapes the
+    /// histogram of each view by its own content.
+    Histogram,
+}
+
+/// Luma mapped to mean 0.5 and standard deviation 0.15 (statistics in f64 so that the result
+/// does not depend on summation order subtleties).
+pub fn standardise(values: &[f32]) -> Vec<f32> {
+    let n = values.len().max(1) as f64;
+    let mean = values.iter().map(|&v| v as f64).sum::<f64>() / n;
+    let var = values
+        .iter()
+        .map(|&v| (v as f64 - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    let scale = 0.15 / var.sqrt().max(1e-6);
+    values
+        .iter()
+        .map(|&v| (0.5 + (v as f64 - mean) * scale) as f32)
+        .collect()
+}
+
+/// Bins of [`equalise`]: fine enough that 16-bit input keeps most of its levels.
+const EQUALISE_BINS: usize = 4096;
+
+/// Histogram equalisation: each value becomes the fraction of pixels darker than it (its rank),
+/// interpolated inside its bin so that smooth ramps stay smooth. Any increasing tone curve applied
+/// to an image leaves this output unchanged, up to binning.
+pub fn equalise(values: &[f32]) -> Vec<f32> {
+    let bin =
+        |v: f32| ((v.clamp(0.0, 1.0) * (EQUALISE_BINS - 1) as f32) as usize).min(EQUALISE_BINS - 1);
+    let mut hist = vec![0u32; EQUALISE_BINS];
+    for &v in values {
+        hist[bin(v)] += 1;
+    }
+    let total = values.len().max(1) as f32;
+    let mut below = vec![0f32; EQUALISE_BINS + 1];
+    for i in 0..EQUALISE_BINS {
+        below[i + 1] = below[i] + hist[i] as f32;
+    }
+    values
+        .iter()
+        .map(|&v| {
+            let x = v.clamp(0.0, 1.0) * (EQUALISE_BINS - 1) as f32;
+            let b = bin(v);
+            let frac = (x - b as f32).clamp(0.0, 1.0);
+            (below[b] + frac * hist[b] as f32) / total
+        })
+        .collect()
+}

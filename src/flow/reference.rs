@@ -10,7 +10,8 @@ fn at<T: Copy>(v: &[T], w: u32, h: u32, x: i64, y: i64) -> T {
     v[y * w as usize + x]
 }
 
-fn window(radius: u32, sigma: f32) -> Vec<f32> {
+/// The normalised 1-D Gaussian window, `2 radius + 1` taps.
+pub fn window(radius: u32, sigma: f32) -> Vec<f32> {
     let r = radius as i32;
     let raw: Vec<f32> = (-r..=r)
         .map(|k| (-((k * k) as f32) / (2.0 * sigma * sigma)).exp())

@@ -164,7 +164,7 @@ impl Renderer {
                 let fb_error = ((f[0] + b[0]).powi(2) + (f[1] + b[1]).powi(2)).sqrt();
                 let status = if f[2] != 0.0 || b[2] != 0.0 {
                     TrackStatus::Lost
-                } else if !(fb_error <= params.fb_threshold) {
+                } else if fb_error.is_nan() || fb_error > params.fb_threshold {
                     TrackStatus::Inconsistent
                 } else {
                     TrackStatus::Tracked

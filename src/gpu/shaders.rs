@@ -73,6 +73,38 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("holes_down", include_str!("../../shaders/holes_down.wgsl")),
     ("holes_up", include_str!("../../shaders/holes_up.wgsl")),
+    (
+        "zoom_flow_direction",
+        include_str!("../../shaders/zoom_flow_direction.wgsl"),
+    ),
+    (
+        "zoom_parallax",
+        include_str!("../../shaders/zoom_parallax.wgsl"),
+    ),
+    (
+        "zoom_layers",
+        include_str!("../../shaders/zoom_layers.wgsl"),
+    ),
+    (
+        "zoom_layer_closing",
+        include_str!("../../shaders/zoom_layer_closing.wgsl"),
+    ),
+    (
+        "zoom_smooth_rows",
+        include_str!("../../shaders/zoom_smooth_rows.wgsl"),
+    ),
+    (
+        "zoom_smooth_columns",
+        include_str!("../../shaders/zoom_smooth_columns.wgsl"),
+    ),
+    (
+        "zoom_magnification",
+        include_str!("../../shaders/zoom_magnification.wgsl"),
+    ),
+    (
+        "zoom_simple_overlay",
+        include_str!("../../shaders/zoom_simple_overlay.wgsl"),
+    ),
 ];
 
 /// Shared WGSL pulled in by `#import`.
@@ -89,6 +121,10 @@ pub const SHARED: &[(&str, &str)] = &[
     (
         "hole_params",
         include_str!("../../shaders/shared/hole_params.wgsl"),
+    ),
+    (
+        "zoom_params",
+        include_str!("../../shaders/shared/zoom_params.wgsl"),
     ),
 ];
 

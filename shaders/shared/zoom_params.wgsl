@@ -1,0 +1,52 @@
+// Parameters shared by the close-up passes (pulled in with `#import zoom_params`).
+// Keep in sync with `ZoomPassParams` in src/gpu_data.rs.
+struct ZoomPassParams {
+    width: u32,
+    height: u32,
+    // Bins of the parallax histograms.
+    bins: u32,
+    // Closing step: 0 dilate along x, 1 dilate along y, 2 erode along x, 3 erode along y.
+    op: u32,
+    // Half-width of the closing or smoothing window (px).
+    radius: u32,
+    thresholds_len: u32,
+    _pad0: u32,
+    _pad1: u32,
+    // A's pixels sit at p + scale_a·F_AB(p) in the view at t, B's at p + scale_b·F_BA(p).
+    scale_a: f32,
+    scale_b: f32,
+    // Unit baseline direction: the dominant direction of F_AB (and of −F_BA).
+    dir_x: f32,
+    dir_y: f32,
+    // Range of the parallax histograms.
+    hist_lo: f32,
+    hist_hi: f32,
+    // Zoom centre c in the view at t.
+    cx: f32,
+    cy: f32,
+    centre_radius: f32,
+    zoom: f32,
+    // Parallax of the surface under c (nearness 1).
+    parallax_c: f32,
+    m_max: f32,
+    m_min: f32,
+    _pad2: f32,
+    _pad3: f32,
+    _pad4: f32,
+    // Ascending parallax thresholds between layers; label = how many lie below the parallax.
+    thresholds: array<vec4<f32>, 2>,
+}
+
+// Angle bins of the flow-direction histogram; the last entry holds the largest |F| (f32 bits).
+const DIR_BINS: u32 = 256u;
+// Flow shorter than this (px) has no reliable direction and does not vote.
+const DIR_MIN_FLOW: f32 = 0.5;
+
+fn parallax_bin(v: f32, lo: f32, hi: f32, bins: u32) -> u32 {
+    let f = (v - lo) / max(hi - lo, 1.0e-6) * f32(bins);
+    return u32(clamp(f, 0.0, f32(bins) - 1.0));
+}
+
+fn threshold(k: u32, p: ZoomPassParams) -> f32 {
+    return p.thresholds[k / 4u][k % 4u];
+}

@@ -1,0 +1,35 @@
+// First (horizontal) half of the region-guided smoothing of the parallax: per pixel, the sum and
+// count of parallax over the row window, taken only from pixels of the same closed layer whose
+// own flow agrees with that layer (raw label = closed label). Nothing is averaged across a layer
+// edge, and the pixels the closing added take their layer's parallax, not their own.
+#import zoom_params
+
+@group(0) @binding(0) var<uniform> params: ZoomPassParams;
+@group(0) @binding(1) var<storage, read> parallax: array<f32>;
+@group(0) @binding(2) var<storage, read> labels_raw: array<u32>;
+@group(0) @binding(3) var<storage, read> labels_closed: array<u32>;
+@group(0) @binding(4) var<storage, read_write> partial: array<vec2<f32>>;
+
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let w = params.width;
+    let h = params.height;
+    if id.x >= w || id.y >= h || id.z > 1u {
+        return;
+    }
+    let base = id.z * w * h + id.y * w;
+    let own = labels_closed[base + id.x];
+    let r = i32(params.radius);
+    var acc = vec2<f32>(0.0);
+    for (var d = -r; d <= r; d++) {
+        let x = i32(id.x) + d;
+        if x < 0 || x >= i32(w) {
+            continue;
+        }
+        let j = base + u32(x);
+        if labels_closed[j] == own && labels_raw[j] == own {
+            acc += vec2<f32>(parallax[j], 1.0);
+        }
+    }
+    partial[base + id.x] = acc;
+}

@@ -1,0 +1,460 @@
+//! Geometric registration (paper §2.1, DESIGN §2.2): corners in A (smaller eigenvalue of the
+//! structure tensor, best per grid cell, on the GPU), tracked into B by the sparse pyramid LK
+//! (forward–backward checked), a robust fit on the host, and the warp of B into A's frame on the
+//! GPU.
+//!
+//! Which model: the close-up reads depth from parallax, so registration must not cancel the
+//! parallax of some mid-depth plane (a full homography fitted to a 3-D scene does exactly that:
+//! it zeroes the dominant plane and makes everything behind it move backwards). The default
+//! [`RegisterModel::Auto`] therefore fits a full homography first (normalised 4-point DLT in
+//! RANSAC with a fixed seed, then least squares on the inliers) and keeps it only when nearly
+//! every match agrees with it — a planar scene or a camera that only rotated, where there is no
+//! parallax to keep. Otherwise it removes only the camera rotation, `H = K R K⁻¹` (the infinite
+//! homography), with R fitted so that the remaining motion is that of a pure translation (the
+//! epipolar constraint), see [`fit_rotation`]. Points at infinity then do not move and nearer
+//! points move more, as for a camera that only translated.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use glam::{DMat3, DVec2};
+
+use crate::error::{Error, Result};
+use crate::flow::{FlowParams, TrackStatus};
+use crate::gpu::{groups, Gpu, GpuError};
+use crate::gpu_data::{CornerParams, WarpParams};
+use crate::render::{PassSet, Renderer};
+use crate::types::Image;
+
+use super::homography::{
+    apply, corner_displacement, intrinsics, ransac_homography, ransac_rotation, Match,
+};
+
+/// The pipeline option `--register off|auto|FILE`.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum RegisterMode {
+    Off,
+    #[default]
+    Auto,
+    /// A homography file (x_A ~ H·x_B, row-major 3×3).
+    File(PathBuf),
+}
+
+impl FromStr for RegisterMode {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "" => Err("--register needs off, auto or a homography file".into()),
+            "off" => Ok(Self::Off),
+            "auto" => Ok(Self::Auto),
+            path => Ok(Self::File(PathBuf::from(path))),
+        }
+    }
+}
+
+/// The motion model registration removes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RegisterModel {
+    /// Full homography where it explains nearly all matches, else the rotation model.
+    #[default]
+    Auto,
+    /// Full 8-degree-of-freedom homography (zeroes the dominant plane's parallax).
+    Homography,
+    /// Camera rotation only, `K R K⁻¹`, keeping all parallax.
+    Rotation,
+}
+
+/// Which model a registration ended up with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FittedModel {
+    Identity,
+    Homography,
+    Rotation,
+    File,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegisterParams {
+    pub model: RegisterModel,
+    /// About this many grid cells (one corner each at most).
+    pub target_corners: u32,
+    /// A corner must score at least this fraction of the image's best.
+    pub corner_quality: f32,
+    /// Inlier threshold of the fits, in pixels.
+    pub threshold_px: f64,
+    pub ransac_iterations: u32,
+    /// `Auto` keeps the full homography when at least this fraction of matches are its inliers.
+    pub planar_ratio: f64,
+    /// Below this inlier ratio the fit counts as poor and registration is skipped.
+    pub min_inlier_ratio: f64,
+    /// A homography moving no image corner further than this (px) counts as the identity.
+    pub identity_px: f64,
+    /// Focal length in pixels for the rotation model (`None`: the image's longer side, a ~53°
+    /// field of view).
+    pub focal_px: Option<f64>,
+    /// Parameters of the sparse tracker.
+    pub flow: FlowParams,
+}
+
+impl Default for RegisterParams {
+    fn default() -> Self {
+        Self {
+            model: RegisterModel::Auto,
+            target_corners: 600,
+            corner_quality: 0.01,
+            threshold_px: 1.5,
+            ransac_iterations: 2000,
+            planar_ratio: 0.9,
+            min_inlier_ratio: 0.3,
+            identity_px: 0.1,
+            focal_px: None,
+            flow: FlowParams::default(),
+        }
+    }
+}
+
+/// What registration found. `h` maps B's pixel coordinates to A's (x_A ~ H·x_B); it is the
+/// identity when registration was skipped (`warning` says why, if it was not simply near
+/// identity already).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Registration {
+    pub h: DMat3,
+    pub model: FittedModel,
+    pub corners: usize,
+    /// Corners tracked both ways consistently.
+    pub tracked: usize,
+    pub inliers: usize,
+    /// Inliers over tracked corners, of the model that was kept (or tried last).
+    pub inlier_ratio: f64,
+    /// RMS residual of the inliers (px): reprojection for a homography, point-to-epipolar-line
+    /// distance for the rotation model.
+    pub rms_px: f64,
+    pub warning: Option<String>,
+}
+
+impl Registration {
+    pub fn identity(warning: Option<String>) -> Self {
+        Self {
+            h: DMat3::IDENTITY,
+            model: FittedModel::Identity,
+            corners: 0,
+            tracked: 0,
+            inliers: 0,
+            inlier_ratio: 0.0,
+            rms_px: 0.0,
+            warning,
+        }
+    }
+
+    pub fn is_identity(&self) -> bool {
+        self.h == DMat3::IDENTITY
+    }
+}
+
+/// Pipelines of the registration passes.
+pub struct RegisterPasses {
+    min_eigen: wgpu::ComputePipeline,
+    cell_best: wgpu::ComputePipeline,
+    warp: wgpu::ComputePipeline,
+}
+
+impl PassSet for RegisterPasses {
+    fn create(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
+        Ok(Self {
+            min_eigen: gpu.compute_pipeline("register_corners", "min_eigen")?,
+            cell_best: gpu.compute_pipeline("register_cell_best", "main")?,
+            warp: gpu.compute_pipeline("register_warp", "main")?,
+        })
+    }
+}
+
+/// Plain-Rust reference of shaders/register_warp.wgsl: `out(p) = src(M·p)` bilinear, clamped,
+/// alpha 0 where M·p falls outside `src`.
+pub fn warp_homography_cpu(src: &Image, m: &DMat3, width: u32, height: u32) -> Image {
+    let mf = super::homography::to_rows(m).map(|r| r.map(|v| v as f32));
+    let (sw, sh) = (src.width as f32, src.height as f32);
+    let mut out = Image::filled(width, height, [0.0; 4]);
+    for y in 0..height {
+        for x in 0..width {
+            let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+            let qw = mf[2][0] * px + mf[2][1] * py + mf[2][2];
+            let qx = (mf[0][0] * px + mf[0][1] * py + mf[0][2]) / qw;
+            let qy = (mf[1][0] * px + mf[1][1] * py + mf[1][2]) / qw;
+            let inside = qw > 0.0 && qx >= 0.0 && qy >= 0.0 && qx <= sw && qy <= sh;
+            let fx = if qw > 0.0 { qx } else { 0.5 }.clamp(-1.0, sw + 1.0);
+            let fy = if qw > 0.0 { qy } else { 0.5 }.clamp(-1.0, sh + 1.0);
+            let mut c = src.sample_bilinear(fx, fy);
+            if !inside {
+                c[3] = 0.0;
+            }
+            out.set(x, y, c);
+        }
+    }
+    out
+}
+
+fn check_image(image: &Image, what: &str) -> Result<()> {
+    if image.width == 0
+        || image.height == 0
+        || image.pixels.len() != image.width as usize * image.height as usize
+    {
+        return Err(Error::Invalid(format!(
+            "{what}: {} pixels do not match {}x{}",
+            image.pixels.len(),
+            image.width,
+            image.height
+        )));
+    }
+    Ok(())
+}
+
+impl Renderer {
+    /// Resamples `src` on the GPU into a `width`×`height` image: `out(p) = src(M·p)` for pixel
+    /// centres p (bilinear, clamped; alpha 0 where M·p is outside `src`).
+    pub fn warp_homography(
+        &self,
+        src: &Image,
+        m: &DMat3,
+        width: u32,
+        height: u32,
+    ) -> Result<Image> {
+        check_image(src, "warp source")?;
+        let gpu = self.gpu();
+        gpu.check_size(width, height, 16)?;
+        gpu.check_size(src.width, src.height, 16)?;
+        let passes = self.pass_set::<RegisterPasses>()?;
+        let rows = super::homography::to_rows(m);
+        if rows.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid("warp: the homography is not finite".into()));
+        }
+        let mut h = [0.0f32; 9];
+        for (i, v) in rows.iter().flatten().enumerate() {
+            h[i] = *v as f32;
+        }
+        let params = gpu.uniform_buffer(
+            "register_warp params",
+            &WarpParams {
+                width,
+                height,
+                src_width: src.width,
+                src_height: src.height,
+                h,
+                _pad: [0.0; 3],
+            },
+        );
+        let src_buf = gpu.storage_buffer_init("register_warp src", &src.pixels);
+        let dst = gpu.storage_buffer("register_warp dst", width as u64 * height as u64 * 16);
+        let bind = gpu.bind_buffers("register_warp", &passes.warp, &[&params, &src_buf, &dst]);
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("register_warp"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("register_warp"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&passes.warp);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(groups(width, 8), groups(height, 8), 1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let mut pixels: Vec<[f32; 4]> = gpu.read_buffer(&dst)?;
+        pixels.truncate(width as usize * height as usize);
+        Ok(Image {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// B resampled into A's frame by `h` (x_A ~ H·x_B), same size as B.
+    pub fn apply_registration(&self, b: &Image, h: &DMat3) -> Result<Image> {
+        if *h == DMat3::IDENTITY {
+            return Ok(b.clone());
+        }
+        let inv = h.inverse();
+        self.warp_homography(b, &inv, b.width, b.height)
+    }
+
+    /// Corners of `image` (pixel-centre coordinates), at most one per grid cell, strongest
+    /// first. `margin` keeps them that far from the border.
+    pub fn detect_corners(
+        &self,
+        image: &Image,
+        target: u32,
+        quality: f32,
+        margin: u32,
+    ) -> Result<Vec<([f32; 2], f32)>> {
+        check_image(image, "corners")?;
+        let gpu = self.gpu();
+        let (w, h) = (image.width, image.height);
+        gpu.check_size(w, h, 16)?;
+        let passes = self.pass_set::<RegisterPasses>()?;
+        let cell = ((w as f64 * h as f64 / target.max(1) as f64).sqrt().round() as u32).max(8);
+        let (cells_x, cells_y) = (w.div_ceil(cell), h.div_ceil(cell));
+        let params = gpu.uniform_buffer(
+            "register_corners params",
+            &CornerParams {
+                width: w,
+                height: h,
+                radius: 2,
+                margin,
+                cell,
+                cells_x,
+                cells_y,
+                _pad: 0,
+            },
+        );
+        let luma = gpu.storage_buffer_init("register_corners luma", &image.luma());
+        let score = gpu.storage_buffer("register_corners score", w as u64 * h as u64 * 4);
+        let best = gpu.storage_buffer("register_corners best", cells_x as u64 * cells_y as u64 * 8);
+        let bind_e = gpu.bind_buffers(
+            "register_corners",
+            &passes.min_eigen,
+            &[&params, &luma, &score],
+        );
+        let bind_c = gpu.bind_buffers(
+            "register_cell_best",
+            &passes.cell_best,
+            &[&params, &score, &best],
+        );
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("register_corners"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("register_corners"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&passes.min_eigen);
+            pass.set_bind_group(0, &bind_e, &[]);
+            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
+            pass.set_pipeline(&passes.cell_best);
+            pass.set_bind_group(0, &bind_c, &[]);
+            pass.dispatch_workgroups(groups(cells_x * cells_y, 64), 1, 1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let cells: Vec<[u32; 2]> = gpu.read_buffer(&best)?;
+        let mut found: Vec<([f32; 2], f32)> = cells
+            .iter()
+            .take((cells_x * cells_y) as usize)
+            .filter(|c| c[0] != u32::MAX)
+            .map(|c| {
+                let (x, y) = (c[0] % w, c[0] / w);
+                ([x as f32 + 0.5, y as f32 + 0.5], f32::from_bits(c[1]))
+            })
+            .collect();
+        let top = found.iter().map(|c| c.1).fold(0.0f32, f32::max);
+        // An absolute floor too: on a flat image the "best" corner is numerical noise.
+        let floor = (quality * top).max(1e-7);
+        found.retain(|c| c.1 >= floor && c.1.is_finite());
+        found.sort_by(|a, b| b.1.total_cmp(&a.1));
+        Ok(found)
+    }
+
+    /// Estimates the registration of B onto A (see the module doc for the model).
+    pub fn register(&self, a: &Image, b: &Image, params: &RegisterParams) -> Result<Registration> {
+        check_image(a, "register A")?;
+        check_image(b, "register B")?;
+        if (a.width, a.height) != (b.width, b.height) {
+            return Err(Error::Invalid(format!(
+                "register: A is {}x{} but B is {}x{}",
+                a.width, a.height, b.width, b.height
+            )));
+        }
+        let margin = params.flow.window_radius * 2 + 2;
+        let corners =
+            self.detect_corners(a, params.target_corners, params.corner_quality, margin)?;
+        if corners.len() < 8 {
+            let mut r = Registration::identity(Some(format!(
+                "registration skipped: only {} corners found in A (a flat or blank image?)",
+                corners.len()
+            )));
+            r.corners = corners.len();
+            return Ok(r);
+        }
+        let points: Vec<[f32; 2]> = corners.iter().map(|c| c.0).collect();
+        // LK assumes brightness constancy: track against B with its colours matched to A's.
+        let b_matched = self
+            .colour_correct(a, b, super::colour::ColourTarget::A)?
+            .corrected_b;
+        let tracks = self.track_points(a, &b_matched, &points, &params.flow)?;
+        let matches: Vec<Match> = points
+            .iter()
+            .zip(&tracks)
+            .filter(|(_, t)| t.status == TrackStatus::Tracked)
+            .map(|(p, t)| Match {
+                from: DVec2::new(t.position[0] as f64, t.position[1] as f64),
+                to: DVec2::new(p[0] as f64, p[1] as f64),
+            })
+            .collect();
+        let mut out = Registration::identity(None);
+        out.corners = corners.len();
+        out.tracked = matches.len();
+        if matches.len() < 8 {
+            out.warning = Some(format!(
+                "registration skipped: only {} of {} corners tracked consistently",
+                matches.len(),
+                corners.len()
+            ));
+            return Ok(out);
+        }
+        let (w, h) = (a.width, a.height);
+        let full = if params.model == RegisterModel::Rotation {
+            None
+        } else {
+            ransac_homography(&matches, params.threshold_px, params.ransac_iterations)
+        };
+        let use_full = match (params.model, &full) {
+            (RegisterModel::Homography, Some(_)) => true,
+            (RegisterModel::Auto, Some(f)) => f.inlier_ratio() >= params.planar_ratio,
+            _ => false,
+        };
+        let (hm, model, inliers, rms) = if use_full {
+            let f = full.expect("use_full implies a fit");
+            (f.h, FittedModel::Homography, f.inlier_count(), f.rms)
+        } else if params.model == RegisterModel::Homography {
+            out.warning = Some("registration skipped: no homography fits the matches".into());
+            return Ok(out);
+        } else {
+            let focal = params.focal_px.unwrap_or(w.max(h) as f64);
+            let k = intrinsics(w, h, focal);
+            let Some((r, _t, dist)) = ransac_rotation(&matches, &k, params.threshold_px, 1000)
+            else {
+                out.warning = Some("registration skipped: the rotation fit failed".into());
+                return Ok(out);
+            };
+            let inl: Vec<f64> = dist
+                .into_iter()
+                .filter(|d| *d <= params.threshold_px)
+                .collect();
+            let rms = (inl.iter().map(|d| d * d).sum::<f64>() / inl.len().max(1) as f64).sqrt();
+            // x_A ~ K R K⁻¹ x_B: R rotates B's rays into A's camera.
+            (k * r * k.inverse(), FittedModel::Rotation, inl.len(), rms)
+        };
+        out.inliers = inliers;
+        out.inlier_ratio = inliers as f64 / matches.len() as f64;
+        out.rms_px = rms;
+        if out.inlier_ratio < params.min_inlier_ratio {
+            out.warning = Some(format!(
+                "registration skipped: poor fit ({:.0}% inliers)",
+                100.0 * out.inlier_ratio
+            ));
+            return Ok(out);
+        }
+        if corner_displacement(&hm, w, h) < params.identity_px {
+            return Ok(out);
+        }
+        if apply(&hm, DVec2::new(w as f64 / 2.0, h as f64 / 2.0)).is_none() {
+            out.warning = Some("registration skipped: degenerate homography".into());
+            return Ok(out);
+        }
+        out.h = hm;
+        out.model = model;
+        Ok(out)
+    }
+}
