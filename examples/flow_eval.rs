@@ -67,6 +67,35 @@ fn main() -> anyhow::Result<()> {
         Ok("meanstd") => params.normalise = Normalise::MeanStd,
         _ => {}
     }
+    // FLOW_SET="iterations=5,select_offset=3": numeric overrides of any of these fields.
+    if let Ok(set) = std::env::var("FLOW_SET") {
+        for kv in set.split(',').filter(|s| !s.is_empty()) {
+            let (k, v) = kv.split_once('=').expect("FLOW_SET: key=value");
+            let v: f64 = v.parse().expect("FLOW_SET: a number");
+            match k {
+                "levels" => params.levels = v as u32,
+                "min_level_side" => params.min_level_side = v as u32,
+                "finest_level" => params.finest_level = v as u32,
+                "max_work_pixels" => params.max_work_pixels = v as u32,
+                "window_radius" => params.window_radius = v as u32,
+                "window_sigma" => params.window_sigma = v as f32,
+                "iterations" => params.iterations = v as u32,
+                "coarse_extra_iterations" => params.coarse_extra_iterations = v as u32,
+                "regularisation" => params.regularisation = v as f32,
+                "max_step" => params.max_step = v as f32,
+                "select_offset" => params.select_offset = v as u32,
+                "refine_iterations" => params.refine_iterations = v as u32,
+                "fb_threshold" => params.fb_threshold = v as f32,
+                "smoothing_iterations" => params.smoothing_iterations = v as u32,
+                "finest_smoothing_iterations" => params.finest_smoothing_iterations = v as u32,
+                "smoothing_radius" => params.smoothing_radius = v as u32,
+                "smoothing_sigma" => params.smoothing_sigma = v as f32,
+                "colour_sigma" => params.colour_sigma = v as f32,
+                "texture_threshold" => params.texture_threshold = v as f32,
+                other => anyhow::bail!("FLOW_SET: unknown field '{other}'"),
+            }
+        }
+    }
     println!("{params:?}");
     match mode {
         "score" => {

@@ -5,7 +5,9 @@ use closeup::views::ViewParams;
 use closeup::{GpuOptions, Renderer};
 
 fn main() -> anyhow::Result<()> {
-    let path = std::env::args().nth(1).expect("usage: zoom_dump_views OUT.bin");
+    let path = std::env::args()
+        .nth(1)
+        .expect("usage: zoom_dump_views OUT.bin");
     let r = Renderer::new(&GpuOptions {
         adapter: Some("llvmpipe".into()),
         pipeline_cache: true,

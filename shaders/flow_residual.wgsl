@@ -1,5 +1,6 @@
 // Mismatch of one LK iteration: It = target(p + u(p)) − template(p), bilinear in the target with
-// clamped borders, times the template gradient. The window blur then sums it.
+// clamped borders, times the template gradient, for four pixels along a row per invocation. The
+// window blur then sums it.
 #import common
 #import flow_params
 
@@ -28,14 +29,22 @@ fn sample_target(pos: vec2<f32>) -> f32 {
     return top + (bottom - top) * a.y;
 }
 
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= params.width || id.y >= params.height {
-        return;
-    }
-    let i = id.y * params.width + id.x;
-    let centre = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+fn one(x: u32, y: u32) {
+    let i = y * params.width + x;
+    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
     let it = sample_target(centre + flow[i]) - template_img[i];
     let g = grad[i];
     mismatch[i] = vec4<f32>(g.x * it, g.y * it, 0.0, 0.0);
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x = id.x * 4u;
+    if x >= params.width || id.y >= params.height {
+        return;
+    }
+    let n = min(params.width - x, 4u);
+    for (var j = 0u; j < n; j++) {
+        one(x + j, id.y);
+    }
 }

@@ -1,5 +1,8 @@
-// One separable half of the Gaussian LK window, applied to four channels at once (the structure
-// tensor, or the mismatch vector). Borders are clamped, as in the CPU reference.
+// One separable half of the Gaussian LK window (at most 9 taps; weights beyond the radius are
+// zero), applied to four channels at once (the structure tensor, or the mismatch vector). Each
+// invocation produces four outputs along the filtered axis from twelve loads, instead of nine
+// loads per output: on lavapipe the per-invocation and per-load overheads dominate. Borders are
+// clamped, as in the CPU reference.
 #import common
 #import flow_params
 
@@ -7,30 +10,63 @@
 @group(0) @binding(1) var<storage, read> src: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read_write> dst: array<vec4<f32>>;
 
+fn at(x: i32, y: i32) -> vec4<f32> {
+    return src[clamp_xy(x, y, params.width, params.height)];
+}
+
 @compute @workgroup_size(8, 8)
 fn horizontal(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= params.width || id.y >= params.height {
+    let w = params.width;
+    if id.x * 4u >= w || id.y >= params.height {
         return;
     }
-    let r = i32(params.radius);
-    var sum = vec4<f32>(0.0);
-    for (var k = -r; k <= r; k++) {
-        let wk = window_weight(k);
-        sum += wk * src[clamp_xy(i32(id.x) + k, i32(id.y), params.width, params.height)];
+    let x = i32(id.x * 4u);
+    let y = i32(id.y);
+    let a = array<vec4<f32>, 12>(
+        at(x - 4, y), at(x - 3, y), at(x - 2, y), at(x - 1, y), at(x, y), at(x + 1, y),
+        at(x + 2, y), at(x + 3, y), at(x + 4, y), at(x + 5, y), at(x + 6, y), at(x + 7, y),
+    );
+    let k = params.window[0];
+    let k4 = params.window[1].x;
+    let base = id.y * w + id.x * 4u;
+    let n = min(w - id.x * 4u, 4u);
+    dst[base] = k.x * a[4] + k.y * (a[3] + a[5]) + k.z * (a[2] + a[6]) + k.w * (a[1] + a[7]) + k4 * (a[0] + a[8]);
+    if n > 1u {
+        dst[base + 1u] = k.x * a[5] + k.y * (a[4] + a[6]) + k.z * (a[3] + a[7]) + k.w * (a[2] + a[8]) + k4 * (a[1] + a[9]);
     }
-    dst[id.y * params.width + id.x] = sum;
+    if n > 2u {
+        dst[base + 2u] = k.x * a[6] + k.y * (a[5] + a[7]) + k.z * (a[4] + a[8]) + k.w * (a[3] + a[9]) + k4 * (a[2] + a[10]);
+    }
+    if n > 3u {
+        dst[base + 3u] = k.x * a[7] + k.y * (a[6] + a[8]) + k.z * (a[5] + a[9]) + k.w * (a[4] + a[10]) + k4 * (a[3] + a[11]);
+    }
 }
 
 @compute @workgroup_size(8, 8)
 fn vertical(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= params.width || id.y >= params.height {
+    let w = params.width;
+    let h = params.height;
+    if id.x >= w || id.y * 4u >= h {
         return;
     }
-    let r = i32(params.radius);
-    var sum = vec4<f32>(0.0);
-    for (var k = -r; k <= r; k++) {
-        let wk = window_weight(k);
-        sum += wk * src[clamp_xy(i32(id.x), i32(id.y) + k, params.width, params.height)];
+    let x = i32(id.x);
+    let y = i32(id.y * 4u);
+    let a = array<vec4<f32>, 12>(
+        at(x, y - 4), at(x, y - 3), at(x, y - 2), at(x, y - 1), at(x, y), at(x, y + 1),
+        at(x, y + 2), at(x, y + 3), at(x, y + 4), at(x, y + 5), at(x, y + 6), at(x, y + 7),
+    );
+    let k = params.window[0];
+    let k4 = params.window[1].x;
+    let base = id.y * 4u * w + id.x;
+    let n = min(h - id.y * 4u, 4u);
+    dst[base] = k.x * a[4] + k.y * (a[3] + a[5]) + k.z * (a[2] + a[6]) + k.w * (a[1] + a[7]) + k4 * (a[0] + a[8]);
+    if n > 1u {
+        dst[base + w] = k.x * a[5] + k.y * (a[4] + a[6]) + k.z * (a[3] + a[7]) + k.w * (a[2] + a[8]) + k4 * (a[1] + a[9]);
     }
-    dst[id.y * params.width + id.x] = sum;
+    if n > 2u {
+        dst[base + 2u * w] = k.x * a[6] + k.y * (a[5] + a[7]) + k.z * (a[4] + a[8]) + k.w * (a[3] + a[9]) + k4 * (a[2] + a[10]);
+    }
+    if n > 3u {
+        dst[base + 3u * w] = k.x * a[7] + k.y * (a[6] + a[8]) + k.z * (a[5] + a[9]) + k.w * (a[4] + a[10]) + k4 * (a[3] + a[11]);
+    }
 }

@@ -25,7 +25,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.y * w + id.x;
     let j = id.z * w * h + i;
     // Negative parallax is noise (nothing lies behind infinity) and would shrink the pixel.
-    let n = max(smoothed[j], 0.0) / params.parallax_c;
+    // parallax_c = 0: the flow shows no parallax anywhere, so every surface is taken to lie at
+    // the centre's depth (the close-up degenerates to simple magnification).
+    var n = 1.0;
+    if params.parallax_c > 0.0 {
+        n = max(smoothed[j], 0.0) / params.parallax_c;
+    }
     let denom = 1.0 - n * (1.0 - 1.0 / params.zoom);
     var m: f32;
     if !(denom > 1.0 / params.m_max) {

@@ -1,14 +1,21 @@
 // First (horizontal) half of the region-guided smoothing of the parallax: per pixel, the sum and
 // count of parallax over the row window, taken only from pixels of the same closed layer whose
 // own flow agrees with that layer (raw label = closed label). Nothing is averaged across a layer
-// edge, and the pixels the closing added take their layer's parallax, not their own.
+// edge, and the pixels the closing added take their layer's parallax, not their own. Members
+// count by their flow's forward–backward confidence, so a layer's value comes from where its
+// flow was found consistently (edges, texture) rather than from where it was guessed.
 #import zoom_params
 
 @group(0) @binding(0) var<uniform> params: ZoomPassParams;
 @group(0) @binding(1) var<storage, read> parallax: array<f32>;
 @group(0) @binding(2) var<storage, read> labels_raw: array<u32>;
 @group(0) @binding(3) var<storage, read> labels_closed: array<u32>;
-@group(0) @binding(4) var<storage, read_write> partial: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> conf_ab: array<f32>;
+@group(0) @binding(5) var<storage, read> conf_ba: array<f32>;
+@group(0) @binding(6) var<storage, read_write> partial: array<vec2<f32>>;
+
+// Keeps a layer whose flow is all low-confidence usable.
+const CONF_FLOOR: f32 = 0.01;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -28,7 +35,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let j = base + u32(x);
         if labels_closed[j] == own && labels_raw[j] == own {
-            acc += vec2<f32>(parallax[j], 1.0);
+            let i = id.y * w + u32(x);
+            let c = select(conf_ba[i], conf_ab[i], id.z == 0u);
+            acc += max(c, CONF_FLOOR) * vec2<f32>(parallax[j], 1.0);
         }
     }
     partial[base + id.x] = acc;

@@ -44,8 +44,9 @@ pub struct FlowLevelParams {
     pub fill_sigma: f32,
     /// Sparse tracker: smallest eigenvalue of the window's gradient matrix that still tracks.
     pub min_eigen: f32,
-    pub _pad1: f32,
-    /// 1-D LK window weights by |offset| 0..=16, normalised over the window.
+    /// Candidate offset of flow_select, in pixels of the level.
+    pub offset: u32,
+    /// 1-D LK window weights by |offset| 0..=4 (zero beyond the radius), normalised.
     pub window: [[f32; 4]; 5],
     /// 1-D spatial weights of the fill by |offset| 0..=8.
     pub fill_window: [[f32; 4]; 3],

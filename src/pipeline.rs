@@ -1,11 +1,196 @@
-//! The full interpolation pipeline as the sequence mode and the benchmark drive it, with the
-//! scene-cut test of sequence mode.
+//! The full pipeline of the paper: colour correction (§2.2), registration (§2.1), flow both
+//! ways, then views or close-ups; as the CLI, the sequence mode and the benchmark drive it.
 
-use crate::error::Result;
-use crate::flow::FlowParams;
+use glam::DMat3;
+
+use crate::align::{homography_at, ColourMode, ColourTarget, RegisterMode, RegisterParams};
+use crate::error::{Error, Result};
+use crate::flow::{FlowOutput, FlowParams};
 use crate::sequence::{Interpolated, PairInterpolator};
 use crate::views::ViewParams;
 use crate::{FlowField, Image, Renderer};
+
+/// Options of the whole pipeline.
+#[derive(Clone, Debug, Default)]
+pub struct PipelineOptions {
+    pub flow: FlowParams,
+    pub views: ViewParams,
+    /// Default `Flow`: the flow sees B corrected to A's colours, outputs keep their own.
+    pub colour: ColourMode,
+    pub colour_target: ColourTarget,
+    /// Registration of B into A's image plane (paper §2.1).
+    pub register: RegisterMode,
+    pub register_params: RegisterParams,
+}
+
+impl PipelineOptions {
+    /// Options for video frames: no registration (consecutive frames share an image plane up to
+    /// the camera's own motion, which the views must keep).
+    pub fn for_video() -> Self {
+        Self {
+            register: RegisterMode::Off,
+            ..Self::default()
+        }
+    }
+}
+
+/// A pair made ready for the flow and the renderer.
+pub struct PreparedPair {
+    /// What the views are rendered from (B registered into A's frame when registration is on;
+    /// colour-corrected with `--colour all`).
+    pub render_a: Image,
+    pub render_b: Image,
+    pub flow: FlowOutput,
+    /// x_A ~ H·x_B, when registration changed anything.
+    pub homography: Option<DMat3>,
+    /// Warnings worth showing the user (a registration that was skipped, colour fallbacks).
+    pub warnings: Vec<String>,
+}
+
+impl Renderer {
+    /// Registration, colour correction and flow both ways for one pair.
+    pub fn prepare_pair(&self, a: &Image, b: &Image, options: &PipelineOptions) -> Result<PreparedPair> {
+        if (a.width, a.height) != (b.width, b.height) {
+            return Err(Error::Invalid(format!(
+                "the images differ in size: {}x{} and {}x{}",
+                a.width, a.height, b.width, b.height
+            )));
+        }
+        let mut warnings = Vec::new();
+        let homography = match &options.register {
+            RegisterMode::Off => None,
+            RegisterMode::Auto => {
+                let reg = self.register(a, b, &options.register_params)?;
+                if let Some(w) = &reg.warning {
+                    warnings.push(format!("registration: {w}"));
+                }
+                (!reg.is_identity()).then_some(reg.h)
+            }
+            RegisterMode::File(path) => Some(crate::align::read_homography(path)?),
+        };
+        let b_registered = match &homography {
+            Some(h) => self.apply_registration(b, h)?,
+            None => b.clone(),
+        };
+        let (flow_a, flow_b) = if options.colour.for_flow() {
+            let corrected = self.colour_correct(a, &b_registered, options.colour_target)?;
+            warnings.extend(corrected.fallbacks().into_iter().map(|f| format!("colour: {f}")));
+            (corrected.corrected_a, corrected.corrected_b)
+        } else {
+            (a.clone(), b_registered.clone())
+        };
+        let flow = self.flow(&flow_a, &flow_b, &options.flow)?;
+        let (render_a, render_b) = if options.colour.for_output() {
+            (flow_a, flow_b)
+        } else {
+            (a.clone(), b_registered)
+        };
+        Ok(PreparedPair {
+            render_a,
+            render_b,
+            flow,
+            homography,
+            warnings,
+        })
+    }
+
+    /// Views at every t of a prepared pair, framed as the camera at t (registration undone
+    /// progressively, so t = 0 frames as A and t = 1 as B).
+    pub fn views_of_pair(&self, pair: &PreparedPair, ts: &[f32], options: &PipelineOptions) -> Result<Vec<Image>> {
+        let f = &pair.flow;
+        let views = self.views_from_flow(
+            &pair.render_a,
+            &pair.render_b,
+            &f.forward,
+            &f.backward,
+            Some(&f.confidence_forward),
+            Some(&f.confidence_backward),
+            ts,
+            &options.views,
+        )?;
+        let Some(h) = &pair.homography else {
+            return Ok(views);
+        };
+        views
+            .into_iter()
+            .zip(ts)
+            .map(|(view, &t)| {
+                let m = homography_at(h, t as f64, view.width, view.height);
+                self.warp_homography(&view, &m, view.width, view.height)
+            })
+            .collect()
+    }
+
+    /// The paper's Fig. 4 pipeline end to end: views of A and B at every t.
+    pub fn synthesize_views(
+        &self,
+        a: &Image,
+        b: &Image,
+        ts: &[f32],
+        options: &PipelineOptions,
+    ) -> Result<Vec<Image>> {
+        for &t in ts {
+            crate::views::check_t(t)?;
+        }
+        options.flow.validate()?;
+        options.views.validate()?;
+        let pair = self.prepare_pair(a, b, options)?;
+        for w in &pair.warnings {
+            log::warn!("{w}");
+        }
+        self.views_of_pair(&pair, ts, options)
+    }
+}
+
+impl Renderer {
+    /// The paper's Fig. 5 pipeline end to end: the close-up of the view at `params.t`. With
+    /// registration the close-up is computed in A's image plane (the centre mapped there) and
+    /// framed back as the camera at t, like the views.
+    pub fn synthesize_closeup(
+        &self,
+        a: &Image,
+        b: &Image,
+        params: &crate::zoom::ZoomParams,
+        options: &PipelineOptions,
+    ) -> Result<crate::zoom::ZoomOutput> {
+        params.validate(a.width, a.height)?;
+        options.flow.validate()?;
+        options.views.validate()?;
+        let pair = self.prepare_pair(a, b, options)?;
+        for w in &pair.warnings {
+            log::warn!("{w}");
+        }
+        let frame = pair
+            .homography
+            .map(|h| homography_at(&h, params.t as f64, a.width, a.height));
+        let mut in_a = params.clone();
+        if let Some(m) = &frame {
+            let c = params.centre_or_default(a.width, a.height);
+            let p = *m * glam::DVec3::new(c[0] as f64, c[1] as f64, 1.0);
+            in_a.centre = Some([(p.x / p.z) as f32, (p.y / p.z) as f32]);
+        }
+        let f = &pair.flow;
+        let mut out = self.zoom_from_flow(
+            &pair.render_a,
+            &pair.render_b,
+            &f.forward,
+            &f.backward,
+            Some(&f.confidence_forward),
+            Some(&f.confidence_backward),
+            &in_a,
+            &options.views,
+        )?;
+        if let Some(m) = &frame {
+            let (w, h) = (a.width, a.height);
+            out.image = self.warp_homography(&out.image, m, w, h)?;
+            out.simple = self.warp_homography(&out.simple, m, w, h)?;
+            out.overlay = self.warp_homography(&out.overlay, m, w, h)?;
+            out.view = self.warp_homography(&out.view, m, w, h)?;
+            out.centre = params.centre_or_default(w, h);
+        }
+        Ok(out)
+    }
+}
 
 /// How well the forward flow explains B from A, sampled on a sparse grid (cheap on the host).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,24 +231,17 @@ pub fn cut_score(a: &Image, b: &Image, forward: &FlowField, step: u32) -> CutSco
     }
 }
 
-/// Options of the interpolation pipeline.
-#[derive(Clone, Debug, Default)]
-pub struct InterpolateOptions {
-    pub flow: FlowParams,
-    pub views: ViewParams,
-}
-
 /// The GPU pipeline as a [`PairInterpolator`]: flow both ways once per pair, the cut test, then
 /// every in-between view of the pair.
 pub struct GpuInterpolator<'a> {
     pub renderer: &'a Renderer,
-    pub options: InterpolateOptions,
+    pub options: PipelineOptions,
     /// The score of the last pair, for reporting.
     pub last_score: Option<CutScore>,
 }
 
 impl<'a> GpuInterpolator<'a> {
-    pub fn new(renderer: &'a Renderer, options: InterpolateOptions) -> Self {
+    pub fn new(renderer: &'a Renderer, options: PipelineOptions) -> Self {
         Self {
             renderer,
             options,
@@ -74,8 +252,8 @@ impl<'a> GpuInterpolator<'a> {
 
 impl PairInterpolator for GpuInterpolator<'_> {
     fn interpolate(&mut self, a: &Image, b: &Image, ts: &[f32]) -> Result<Interpolated> {
-        let flow = self.renderer.flow(a, b, &self.options.flow)?;
-        let score = cut_score(a, b, &flow.forward, 4);
+        let pair = self.renderer.prepare_pair(a, b, &self.options)?;
+        let score = cut_score(&pair.render_a, &pair.render_b, &pair.flow.forward, 4);
         self.last_score = Some(score);
         if score.is_cut() {
             return Ok(Interpolated {
@@ -83,16 +261,7 @@ impl PairInterpolator for GpuInterpolator<'_> {
                 cut: true,
             });
         }
-        let frames = self.renderer.views_from_flow(
-            a,
-            b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
-            ts,
-            &self.options.views,
-        )?;
+        let frames = self.renderer.views_of_pair(&pair, ts, &self.options)?;
         Ok(Interpolated { frames, cut: false })
     }
 }

@@ -46,6 +46,31 @@ impl Image {
             .collect()
     }
 
+    /// This image resampled to `width × height` with a triangle (bilinear, area-aware when
+    /// shrinking) filter; the image itself when the size already matches.
+    pub fn resized(&self, width: u32, height: u32) -> Image {
+        if (self.width, self.height) == (width, height) {
+            return self.clone();
+        }
+        let buf = image::Rgba32FImage::from_raw(
+            self.width,
+            self.height,
+            self.pixels.iter().flatten().copied().collect(),
+        )
+        .expect("pixel count matches the size");
+        let out =
+            image::imageops::resize(&buf, width, height, image::imageops::FilterType::Triangle);
+        Image {
+            width,
+            height,
+            pixels: out
+                .into_raw()
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect(),
+        }
+    }
+
     /// Bilinear sample at a continuous position in pixel coordinates (centre of pixel (i, j) at
     /// (i + 0.5, j + 0.5)), clamping to the border.
     pub fn sample_bilinear(&self, x: f32, y: f32) -> [f32; 4] {

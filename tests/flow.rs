@@ -83,7 +83,7 @@ fn gpu_lk_step_matches_reference() {
     let params = FlowParams {
         levels: 1,
         iterations: 3,
-        median: false,
+        select_offset: 0,
         smoothing_iterations: 0,
         // The reference works on the luma as given.
         normalise: Normalise::Off,

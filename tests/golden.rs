@@ -16,7 +16,11 @@ fn grey_image(width: u32, height: u32, data: &[f32]) -> Image {
 fn scene_views_are_golden() {
     let scene = closeup::scene::render_scene("layers", 160, 120).unwrap();
     common::golden::check("scene_layers_160x120_view_0", &scene.views[0], 0);
-    common::golden::check("scene_layers_160x120_view_1", scene.views.last().unwrap(), 0);
+    common::golden::check(
+        "scene_layers_160x120_view_1",
+        scene.views.last().unwrap(),
+        0,
+    );
     let flow = closeup::io::flow_to_colour(&scene.flow_01, None);
     common::golden::check("scene_layers_160x120_flow_01", &flow, 0);
 }

@@ -16,7 +16,8 @@ struct FlowLevelParams {
     colour_sigma: f32,
     fill_sigma: f32,
     min_eigen: f32,
-    _pad1: f32,
+    // Candidate offset of flow_select, in pixels of the level.
+    offset: u32,
     // Normalised 1-D Gaussian of the LK window by |offset| (0..=16), and the fill's spatial
     // Gaussian by |offset| (0..=8): computed once on the host, since `exp` per tap per pixel
     // dominated the whole pipeline on lavapipe.

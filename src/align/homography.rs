@@ -1,6 +1,6 @@
 //! Homography maths on the host, in f64: normalised DLT, RANSAC with a fixed seed, Gauss–Newton
-//! refinement of the reprojection error, the parallax-preserving rotation model, interpolation
-//! in t, and the homography file format.
+//! refinement of the reprojection error, rotation helpers for the parallax-preserving model
+//! (see [`super::essential`]), interpolation in t, and the homography file format.
 //!
 //! Convention (DESIGN §3): H maps B's pixel coordinates to A's, `x_A ~ H·x_B`, with (0, 0) the
 //! top-left corner of the image (pixel (i, j) has its centre at (i + 0.5, j + 0.5)).
@@ -75,7 +75,7 @@ fn corners(width: u32, height: u32) -> [DVec2; 4] {
 
 /// Eigen-decomposition of a symmetric matrix by cyclic Jacobi rotations: (eigenvalues,
 /// eigenvectors as columns of a row-major n×n array), unsorted. Small n only (≤ 9 here).
-fn jacobi_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn jacobi_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
     let mut v = vec![0.0; n * n];
     for i in 0..n {
         v[i * n + i] = 1.0;
@@ -125,7 +125,7 @@ fn jacobi_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The unit vector minimising `xᵀ M x` for a symmetric n×n `m`.
-fn smallest_eigenvector(m: Vec<f64>, n: usize) -> Vec<f64> {
+pub(crate) fn smallest_eigenvector(m: Vec<f64>, n: usize) -> Vec<f64> {
     let (vals, vecs) = jacobi_eigen(m, n);
     let k = (0..n)
         .min_by(|&i, &j| vals[i].total_cmp(&vals[j]))
@@ -134,7 +134,7 @@ fn smallest_eigenvector(m: Vec<f64>, n: usize) -> Vec<f64> {
 }
 
 /// Hartley normalisation: translate the centroid to 0 and scale the mean distance to √2.
-fn normaliser(points: impl Iterator<Item = DVec2> + Clone) -> DMat3 {
+pub(crate) fn normaliser(points: impl Iterator<Item = DVec2> + Clone) -> DMat3 {
     let n = points.clone().count().max(1) as f64;
     let c = points.clone().fold(DVec2::ZERO, |a, p| a + p) / n;
     let d = points.map(|p| p.distance(c)).sum::<f64>() / n;
@@ -188,17 +188,17 @@ fn frobenius(h: &DMat3) -> f64 {
 }
 
 /// A small deterministic generator (SplitMix64): RANSAC must give the same answer every run.
-struct SplitMix(u64);
+pub(crate) struct SplitMix(pub(crate) u64);
 
 impl SplitMix {
-    fn next(&mut self) -> u64 {
+    pub(crate) fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         z ^ (z >> 31)
     }
-    fn below(&mut self, n: usize) -> usize {
+    pub(crate) fn below(&mut self, n: usize) -> usize {
         (self.next() % n as u64) as usize
     }
 }
@@ -309,7 +309,7 @@ pub fn ransac_homography(matches: &[Match], threshold: f64, iterations: u32) -> 
 }
 
 /// Solves `a x = b` (n×n, row-major) by Gaussian elimination with partial pivoting.
-fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Option<Vec<f64>> {
+pub(crate) fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Option<Vec<f64>> {
     for col in 0..n {
         let piv =
             (col..n).max_by(|&i, &j| a[i * n + col].abs().total_cmp(&a[j * n + col].abs()))?;
@@ -456,228 +456,6 @@ pub fn rotation_to_vector(r: &DMat3) -> DVec3 {
     axis * (theta / (2.0 * theta.sin()))
 }
 
-/// The parallax-preserving fit: the camera rotation R between B and A such that, after
-/// derotating B's rays, every match satisfies the epipolar constraint of a pure translation t,
-/// `x_Aᵀ [t]× R x_B = 0` (rays `x = K⁻¹ p`). R and t are found by alternating: t as the null
-/// direction of the derotated constraints, then a damped Gauss–Newton step in R's rotation vector,
-/// with iteratively reweighted (Huber) point-to-epipolar-line distances in pixels. The damping
-/// pulls R towards I where the data cannot tell rotation from translation (a pan about the axis
-/// perpendicular to the baseline shifts the image almost as a sideways step does), so that
-/// ambiguous motion stays as parallax. Returns (R, t, per-match epipolar distance in px).
-pub fn fit_rotation(
-    matches: &[Match],
-    k: &DMat3,
-    iterations: usize,
-    huber_px: f64,
-) -> Option<(DMat3, DVec3, Vec<f64>)> {
-    if matches.len() < 8 {
-        return None;
-    }
-    let f = k.x_axis.x;
-    let kinv = k.inverse();
-    let ray = |p: DVec2| kinv * DVec3::new(p.x, p.y, 1.0);
-    let xa: Vec<DVec3> = matches.iter().map(|m| ray(m.to)).collect();
-    let xb: Vec<DVec3> = matches.iter().map(|m| ray(m.from)).collect();
-    let mut r = DMat3::IDENTITY;
-    let mut weights = vec![1.0; matches.len()];
-    let mut t = DVec3::X;
-    // Gaussian prior on the rotation, ≈ 20 px² per rad² per match (σ ≈ 0.1 rad against ≈ 0.5 px of
-    // tracking noise). A roll moves points ~|x| px per rad (hundreds), so it is shrunk by well
-    // under 1 %; directions the data do not constrain at all (a pan when the translation is along
-    // the same axis is seen only to second order, ~x·y/f px per rad) stay near 0, i.e. remain as
-    // parallax, instead of drifting.
-    let damping = 20.0 * matches.len() as f64;
-    let distances = |r: &DMat3, t: DVec3| -> Vec<f64> {
-        xa.iter()
-            .zip(&xb)
-            .map(|(a, b)| {
-                let l = t.cross(*r * *b);
-                let n = (l.x * l.x + l.y * l.y).sqrt();
-                if n < 1e-15 {
-                    0.0
-                } else {
-                    f * a.dot(l).abs() / n
-                }
-            })
-            .collect()
-    };
-    for _ in 0..iterations {
-        // t: the direction most orthogonal to every derotated constraint m = (R x_B) × x_A.
-        let mut mtm = vec![0.0; 9];
-        for ((a, b), w) in xa.iter().zip(&xb).zip(&weights) {
-            let m = (r * *b).cross(*a);
-            let m = [m.x, m.y, m.z];
-            for i in 0..3 {
-                for j in 0..3 {
-                    mtm[i * 3 + j] += w * m[i] * m[j];
-                }
-            }
-        }
-        let tv = smallest_eigenvector(mtm, 3);
-        t = DVec3::new(tv[0], tv[1], tv[2]).normalize_or(DVec3::X);
-        // Damped Gauss–Newton step in ω, R ← exp([ω]×)·R, on residuals in pixels.
-        let mut jtj = [0.0f64; 9];
-        let mut jtr = [0.0f64; 3];
-        for ((a, b), w) in xa.iter().zip(&xb).zip(&weights) {
-            let y = r * *b;
-            let l = t.cross(y);
-            let n = (l.x * l.x + l.y * l.y).sqrt();
-            if n < 1e-12 {
-                continue;
-            }
-            let s = f / n;
-            let res = s * a.dot(l);
-            let j = y.cross(a.cross(t)) * s;
-            let j = [j.x, j.y, j.z];
-            for p in 0..3 {
-                jtr[p] += w * j[p] * res;
-                for q in 0..3 {
-                    jtj[p * 3 + q] += w * j[p] * j[q];
-                }
-            }
-        }
-        let w = rotation_to_vector(&r);
-        let wv = [w.x, w.y, w.z];
-        for p in 0..3 {
-            jtj[p * 3 + p] += damping;
-            // The prior is on the total rotation, not on the step.
-            jtr[p] += damping * wv[p];
-        }
-        let step = solve(jtj.to_vec(), jtr.iter().map(|v| -v).collect(), 3)?;
-        let dw = DVec3::new(step[0], step[1], step[2]);
-        r = rotation_from_vector(dw) * r;
-        let d = distances(&r, t);
-        for (wt, e) in weights.iter_mut().zip(&d) {
-            *wt = if *e <= huber_px { 1.0 } else { huber_px / e };
-        }
-        if dw.length() < 1e-10 {
-            break;
-        }
-    }
-    let d = distances(&r, t);
-    Some((r, t, d))
-}
-
-/// Point-to-epipolar-line distances (px) of `matches` under rotation `r` and translation
-/// direction `t` (see [`fit_rotation`]).
-pub fn epipolar_distances(matches: &[Match], k: &DMat3, r: &DMat3, t: DVec3) -> Vec<f64> {
-    let f = k.x_axis.x;
-    let kinv = k.inverse();
-    matches
-        .iter()
-        .map(|m| {
-            let a = kinv * DVec3::new(m.to.x, m.to.y, 1.0);
-            let b = kinv * DVec3::new(m.from.x, m.from.y, 1.0);
-            let l = t.cross(*r * b);
-            let n = (l.x * l.x + l.y * l.y).sqrt();
-            if n < 1e-15 {
-                0.0
-            } else {
-                f * a.dot(l).abs() / n
-            }
-        })
-        .collect()
-}
-
-/// [`fit_rotation`] made robust and global: a deterministic search over `iterations` translation
-/// directions (each with its best small rotation, inliers re-selected), scored by the number of
-/// matches within `threshold_px` of their epipolar line, then the IRLS refinement on the best
-/// direction's inliers. Plain least squares is pulled to a wrong (R, t) by bad tracks at
-/// occlusion boundaries, and alternation from R = I by the rotation itself. Returns (R, t, per-match distance in px).
-pub fn ransac_rotation(
-    matches: &[Match],
-    k: &DMat3,
-    threshold_px: f64,
-    iterations: u32,
-) -> Option<(DMat3, DVec3, Vec<f64>)> {
-    const SAMPLE: usize = 8;
-    if matches.len() < SAMPLE {
-        return None;
-    }
-    // Alternating R/t from R = I falls into wrong minima when the rotation is comparable to the
-    // parallax, so the translation direction is searched exhaustively instead: for each of
-    // `iterations` directions on the hemisphere (t and −t are the same constraint), ω is the
-    // (Huber-reweighted) linear least-squares solution for that t, scored by its inlier count.
-    let _ = SAMPLE;
-    let kinv = k.inverse();
-    let f = k.x_axis.x;
-    let rays: Vec<(DVec3, DVec3)> = matches
-        .iter()
-        .map(|m| {
-            (
-                kinv * DVec3::new(m.to.x, m.to.y, 1.0),
-                kinv * DVec3::new(m.from.x, m.from.y, 1.0),
-            )
-        })
-        .collect();
-    let n_dirs = iterations.max(16) as usize;
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let mut best: Option<(usize, DMat3, DVec3)> = None;
-    for i in 0..n_dirs {
-        let z = (i as f64 + 0.5) / n_dirs as f64;
-        let rad = (1.0 - z * z).sqrt();
-        let phi = golden * i as f64;
-        let t = DVec3::new(rad * phi.cos(), rad * phi.sin(), z);
-        let mut weights = vec![1.0f64; rays.len()];
-        let mut omega = DVec3::ZERO;
-        for _ in 0..4 {
-            let mut jtj = [0.0f64; 9];
-            let mut jtr = [0.0f64; 3];
-            for ((a, b), w) in rays.iter().zip(&weights) {
-                let l = t.cross(*b);
-                let n = (l.x * l.x + l.y * l.y).sqrt();
-                if n < 1e-12 {
-                    continue;
-                }
-                let s = f / n;
-                let res = s * a.dot(l);
-                let j = b.cross(a.cross(t)) * s;
-                let j = [j.x, j.y, j.z];
-                for p in 0..3 {
-                    jtr[p] += w * j[p] * res;
-                    for q in 0..3 {
-                        jtj[p * 3 + q] += w * j[p] * j[q];
-                    }
-                }
-            }
-            for p in 0..3 {
-                jtj[p * 3 + p] += 20.0 * rays.len() as f64;
-            }
-            let Some(step) = solve(jtj.to_vec(), jtr.iter().map(|v| -v).collect(), 3) else {
-                break;
-            };
-            omega = DVec3::new(step[0], step[1], step[2]);
-            let r = rotation_from_vector(omega);
-            let d = epipolar_distances(matches, k, &r, t);
-            for (wt, e) in weights.iter_mut().zip(&d) {
-                *wt = if *e <= threshold_px { 1.0 } else { 0.0 };
-            }
-        }
-        let r = rotation_from_vector(omega);
-        let n = epipolar_distances(matches, k, &r, t)
-            .iter()
-            .filter(|d| **d <= threshold_px)
-            .count();
-        if best.as_ref().is_none_or(|(bn, _, _)| n > *bn) {
-            best = Some((n, r, t));
-        }
-    }
-    let (_, r0, t0) = best?;
-    let d0 = epipolar_distances(matches, k, &r0, t0);
-    let inliers: Vec<Match> = matches
-        .iter()
-        .zip(&d0)
-        .filter(|(_, d)| **d <= threshold_px)
-        .map(|(m, _)| *m)
-        .collect();
-    let (r, t) = match fit_rotation(&inliers, k, 50, threshold_px * 0.5) {
-        Some((r, t, _)) => (r, t),
-        None => (r0, t0),
-    };
-    let d = epipolar_distances(matches, k, &r, t);
-    Some((r, t, d))
-}
-
 /// The registration at view time t, for view synthesis: maps pixel coordinates of the view at
 /// t to A's (registered) coordinates, with `homography_at(h, 0) = I` (t = 0 frames as A) and
 /// `homography_at(h, 1) = h` (t = 1 frames as B). The four image corners move linearly in t
@@ -797,50 +575,5 @@ mod tests {
         let p = DVec2::new(64.0, 48.0);
         let full = apply(&h, p).unwrap();
         assert!((apply(&half, p).unwrap() - (p + (full - p) * 0.5)).length() < 1e-9);
-    }
-}
-
-#[cfg(test)]
-mod rotation_tests {
-    use super::*;
-
-    #[test]
-    fn rotation_fit_recovers_roll_under_parallax() {
-        let (w, h) = (320u32, 240u32);
-        let k = intrinsics(w, h, 320.0);
-        let truth = rotation_from_vector(DVec3::new(0.0, 0.0, 2f64.to_radians()));
-        let mut rng = SplitMix(7);
-        let mut matches = Vec::new();
-        for _ in 0..300 {
-            let u = (rng.next() % 3000) as f64 / 3000.0 * w as f64;
-            let v = (rng.next() % 3000) as f64 / 3000.0 * h as f64;
-            let z = [20.0, 10.0, 5.0, 3.4][rng.below(4)];
-            // A point seen at pixel (u, v) in B at depth z; A's camera is B's rotated and moved.
-            let ray = k.inverse() * DVec3::new(u, v, 1.0);
-            let xb = ray * z;
-            let xa = truth * xb + DVec3::new(0.3, 0.0, 0.0);
-            let pa = k * xa;
-            let mut to = DVec2::new(pa.x / pa.z, pa.y / pa.z);
-            if rng.below(10) < 3 {
-                to += DVec2::new(
-                    (rng.below(200) as f64 - 100.0) / 10.0,
-                    (rng.below(200) as f64 - 100.0) / 10.0,
-                );
-            }
-            matches.push(Match {
-                from: DVec2::new(u, v),
-                to,
-            });
-        }
-        let (r, t, d) = ransac_rotation(&matches, &k, 1.0, 300).unwrap();
-        let err = rotation_to_vector(&(r * truth.transpose()))
-            .length()
-            .to_degrees();
-        let maxd = d.iter().filter(|e| **e < 1.0).count();
-        eprintln!("{:?}", rotation_to_vector(&(r * truth.transpose())));
-        assert!(
-            err < 0.05,
-            "rotation error {err}°, t {t:?}, max dist {maxd}"
-        );
     }
 }

@@ -3,6 +3,7 @@
 //! camera rotation while leaving parallax intact.
 
 pub mod colour;
+pub mod essential;
 pub mod homography;
 pub mod register;
 

@@ -10,14 +10,15 @@
 //! RANSAC with a fixed seed, then least squares on the inliers) and keeps it only when nearly
 //! every match agrees with it — a planar scene or a camera that only rotated, where there is no
 //! parallax to keep. Otherwise it removes only the camera rotation, `H = K R K⁻¹` (the infinite
-//! homography), with R fitted so that the remaining motion is that of a pure translation (the
-//! epipolar constraint), see [`fit_rotation`]. Points at infinity then do not move and nearer
-//! points move more, as for a camera that only translated.
+//! homography), with K assumed (principal point at the centre, [`RegisterParams::focal_px`]) and
+//! R the rotation of the relative pose: essential matrix by the normalised 8-point algorithm in
+//! RANSAC, decomposed by cheirality and refined (see [`super::essential`]). Points at infinity
+//! then do not move and nearer points move more, as for a camera that only translated.
 
 use std::path::PathBuf;
 use std::str::FromStr;
 
-use glam::{DMat3, DVec2};
+use glam::{DMat3, DVec2, DVec3};
 
 use crate::error::{Error, Result};
 use crate::flow::{FlowParams, TrackStatus};
@@ -27,8 +28,9 @@ use crate::render::{PassSet, Renderer};
 use crate::types::Image;
 
 use super::homography::{
-    apply, corner_displacement, intrinsics, ransac_homography, ransac_rotation, Match,
+    apply, corner_displacement, intrinsics, ransac_homography, Match,
 };
+use super::essential::ransac_pose;
 
 /// The pipeline option `--register off|auto|FILE`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -89,8 +91,7 @@ pub struct RegisterParams {
     pub min_inlier_ratio: f64,
     /// A homography moving no image corner further than this (px) counts as the identity.
     pub identity_px: f64,
-    /// Focal length in pixels for the rotation model (`None`: the image's longer side, a ~53°
-    /// field of view).
+    /// Focal length in pixels for the rotation model (`None`: [`default_focal`]).
     pub focal_px: Option<f64>,
     /// Parameters of the sparse tracker.
     pub flow: FlowParams,
@@ -113,6 +114,16 @@ impl Default for RegisterParams {
     }
 }
 
+/// The focal length (px) assumed when none is given: the image's longer side, a 53° field of
+/// view across it (a "4:3 frame sees 53° across its width" camera, as the synthetic scenes use
+/// for 4:3 and wider-than-tall frames up to 4:3). Two photographs alone do not fix the focal
+/// length well (a roll about the principal point and a sideways step fit every focal length
+/// equally), but the registration is not very sensitive to it either: a roll is the same
+/// homography for any focal length, and only the pan and tilt parts scale with it.
+pub fn default_focal(width: u32, height: u32) -> f64 {
+    width.max(height) as f64
+}
+
 /// What registration found. `h` maps B's pixel coordinates to A's (x_A ~ H·x_B); it is the
 /// identity when registration was skipped (`warning` says why, if it was not simply near
 /// identity already).
@@ -129,6 +140,10 @@ pub struct Registration {
     /// RMS residual of the inliers (px): reprojection for a homography, point-to-epipolar-line
     /// distance for the rotation model.
     pub rms_px: f64,
+    /// The rotation model's relative pose, when it was fitted: R (B's rays into A's camera) and
+    /// the unit translation direction t (`Z_A x_A = Z_B R x_B + t`, rays `K⁻¹ p`), with the focal
+    /// length (px) it assumed.
+    pub pose: Option<(DMat3, DVec3, f64)>,
     pub warning: Option<String>,
 }
 
@@ -142,6 +157,7 @@ impl Registration {
             inliers: 0,
             inlier_ratio: 0.0,
             rms_px: 0.0,
+            pose: None,
             warning,
         }
     }
@@ -421,20 +437,21 @@ impl Renderer {
             out.warning = Some("registration skipped: no homography fits the matches".into());
             return Ok(out);
         } else {
-            let focal = params.focal_px.unwrap_or(w.max(h) as f64);
+            let focal = params.focal_px.unwrap_or(default_focal(w, h));
             let k = intrinsics(w, h, focal);
-            let Some((r, _t, dist)) = ransac_rotation(&matches, &k, params.threshold_px, 1000)
+            let Some(fit) = ransac_pose(&matches, &k, params.threshold_px, params.ransac_iterations)
             else {
                 out.warning = Some("registration skipped: the rotation fit failed".into());
                 return Ok(out);
             };
-            let inl: Vec<f64> = dist
-                .into_iter()
-                .filter(|d| *d <= params.threshold_px)
-                .collect();
-            let rms = (inl.iter().map(|d| d * d).sum::<f64>() / inl.len().max(1) as f64).sqrt();
+            out.pose = Some((fit.r, fit.t, focal));
             // x_A ~ K R K⁻¹ x_B: R rotates B's rays into A's camera.
-            (k * r * k.inverse(), FittedModel::Rotation, inl.len(), rms)
+            (
+                k * fit.r * k.inverse(),
+                FittedModel::Rotation,
+                fit.inlier_count(),
+                fit.rms_px,
+            )
         };
         out.inliers = inliers;
         out.inlier_ratio = inliers as f64 / matches.len() as f64;

@@ -1,10 +1,16 @@
+//! `closeup demo`: the paper's figures on the bundled assets, with scores and timings.
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
+use serde::Serialize;
 
-use closeup::eval::scene_eval::{baseline_rows, EvalReport, SceneData};
+use closeup::eval::scene_eval::{baseline_rows, view_row, EvalReport, EvalRow, SceneData};
+use closeup::pipeline::PipelineOptions;
+use closeup::views::overlay_fig4;
+use closeup::{Image, Renderer};
 
 use super::{CliResult, GlobalArgs};
 
@@ -16,87 +22,161 @@ pub struct DemoArgs {
     /// The bundled assets (real frames with their licence notes).
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets"))]
     assets: PathBuf,
+    /// Size the real frames are processed at (the bundled ones are 1280x720).
+    #[arg(long, default_value = "640x360", value_name = "WxH")]
+    real_size: String,
 }
 
+#[derive(Serialize)]
 struct Step {
-    name: &'static str,
+    name: String,
     seconds: f64,
+}
+
+#[derive(Serialize)]
+struct DemoReport {
+    adapter: String,
+    scene: EvalReport,
+    real: Vec<EvalRow>,
+    timings: Vec<Step>,
+    outputs: Vec<String>,
+}
+
+const FIG4_TS: [f32; 3] = [0.25, 0.5, 0.75];
+
+struct Demo<'a> {
+    renderer: &'a Renderer,
+    out: PathBuf,
+    outputs: Vec<String>,
+    steps: Vec<Step>,
+}
+
+impl Demo<'_> {
+    fn write(&mut self, name: &str, image: &Image) -> anyhow::Result<()> {
+        let path = self.out.join(name);
+        closeup::io::write_png(&path, image)?;
+        self.outputs.push(path.display().to_string());
+        Ok(())
+    }
+
+    fn timed<T>(&mut self, name: &str, f: impl FnOnce(&mut Self) -> anyhow::Result<T>) -> anyhow::Result<T> {
+        let started = Instant::now();
+        let value = f(self)?;
+        self.steps.push(Step {
+            name: name.to_string(),
+            seconds: started.elapsed().as_secs_f64(),
+        });
+        Ok(value)
+    }
+
+    /// Fig. 4: three views and their tinted overlay.
+    fn fig4(&mut self, tag: &str, a: &Image, b: &Image) -> anyhow::Result<Vec<Image>> {
+        let views = self
+            .renderer
+            .synthesize_views(a, b, &FIG4_TS, &PipelineOptions::for_video())?;
+        for (t, view) in FIG4_TS.iter().zip(&views) {
+            self.write(&format!("fig4_{tag}_view_{t}.png"), view)?;
+        }
+        self.write(&format!("fig4_{tag}_overlay.png"), &overlay_fig4(&views)?)?;
+        Ok(views)
+    }
+}
+
+fn read(path: &Path) -> anyhow::Result<Image> {
+    Ok(closeup::io::read_image(path)?)
 }
 
 pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     let started = Instant::now();
+    let (rw, rh) = closeup::io::parse_size(&args.real_size)
+        .map_err(|e| super::Failure::Usage(format!("--real-size '{}': {e}", args.real_size)))?;
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("cannot create '{}'", args.output.display()))?;
-    let mut steps = Vec::new();
-    let mut outputs: Vec<PathBuf> = Vec::new();
-
-    // A synthetic scene with exact ground truth, scored against the baselines.
-    let t = Instant::now();
-    let scene_dir = args.output.join("scene_layers");
-    closeup::scene::write_scene("layers", &scene_dir, 640, 480).map_err(closeup::Error::from)?;
-    steps.push(Step {
-        name: "render scene 'layers' 640x480",
-        seconds: t.elapsed().as_secs_f64(),
-    });
-    outputs.push(scene_dir.clone());
-
-    let t = Instant::now();
-    let data = SceneData::load(&scene_dir)?;
-    let report = EvalReport::new(&data, baseline_rows(&data));
-    let eval_path = scene_dir.join("eval.json");
-    let json = serde_json::to_string_pretty(&report).context("eval report")?;
-    closeup::io::write_bytes_atomic(&eval_path, json.as_bytes()).map_err(closeup::Error::from)?;
-    outputs.push(eval_path);
-    let flow_viz = args.output.join("layers_flow_01_truth.png");
-    closeup::io::write_png(&flow_viz, &closeup::io::flow_to_colour(&data.flow_01, None))
-        .map_err(closeup::Error::from)?;
-    outputs.push(flow_viz);
-    steps.push(Step {
-        name: "score baselines",
-        seconds: t.elapsed().as_secs_f64(),
-    });
-
-    // The GPU is exercised on the real frames, so the demo shows which adapter ran.
-    let t = Instant::now();
     let renderer = global.renderer()?;
-    let frame = args.assets.join("bbb/frame_050.png");
-    let image = closeup::io::read_image(&frame).map_err(closeup::Error::from)?;
-    let levels = renderer.gaussian_pyramid(&image.luma(), image.width, image.height, 16, 6)?;
-    let coarsest = levels.last().expect("at least one level");
-    let pyramid_png = args.output.join("bbb_050_pyramid_coarsest.png");
-    closeup::io::write_png(&pyramid_png, &grey(coarsest)).map_err(closeup::Error::from)?;
-    outputs.push(pyramid_png);
-    steps.push(Step {
-        name: "GPU pyramid of the real frame",
-        seconds: t.elapsed().as_secs_f64(),
-    });
+    let mut demo = Demo {
+        renderer: &renderer,
+        out: args.output.clone(),
+        outputs: Vec::new(),
+        steps: Vec::new(),
+    };
 
-    print!("{}", report.to_text());
-    println!("adapter: {}", renderer.gpu().info.name);
-    println!("timings:");
-    for s in &steps {
-        println!("  {:<34} {:>7.2} s", s.name, s.seconds);
+    // A synthetic scene with exact ground truth.
+    let scene_dir = args.output.join("scene_layers");
+    demo.timed("render scene 'layers' 640x480 (CPU)", |_| {
+        closeup::scene::write_scene("layers", &scene_dir, 640, 480)?;
+        Ok(())
+    })?;
+    demo.outputs.push(scene_dir.display().to_string());
+    let data = SceneData::load(&scene_dir)?;
+    let mut rows = baseline_rows(&data);
+    let views = demo.timed("Fig. 4 on 'layers' (3 views)", |d| {
+        d.fig4("layers", data.view_a(), data.view_b())
+    })?;
+    for (t, view) in FIG4_TS.iter().zip(&views) {
+        if let Some(truth) = data.view_at(*t as f64) {
+            rows.push(view_row("closeup", *t as f64, view, truth));
+        }
     }
-    println!(
-        "  {:<34} {:>7.2} s",
-        "total",
-        started.elapsed().as_secs_f64()
+    let scene_report = EvalReport::new(&data, rows);
+
+    // The real pair: Big Buck Bunny frames 50 and 52, with 51 as the truth of t = 0.5.
+    let bbb = args.assets.join("bbb");
+    let (a, b, truth) = (
+        read(&bbb.join("frame_050.png"))?,
+        read(&bbb.join("frame_052.png"))?,
+        read(&bbb.join("frame_051.png"))?,
     );
-    println!("outputs:");
-    for o in &outputs {
-        println!("  {}", display(o));
+    let (a, b, truth) = (
+        a.resized(rw, rh),
+        b.resized(rw, rh),
+        truth.resized(rw, rh),
+    );
+    let real_views = demo.timed(&format!("Fig. 4 on Big Buck Bunny {rw}x{rh}"), |d| {
+        d.fig4("bbb", &a, &b)
+    })?;
+    let mut real = vec![
+        view_row("closeup", 0.5, &real_views[1], &truth),
+        view_row("cross-fade", 0.5, &closeup::eval::cross_fade(&a, &b, 0.5), &truth),
+    ];
+    for r in &mut real {
+        r.method = format!("{} (bbb 050+052 vs 051)", r.method);
+    }
+
+    let report = DemoReport {
+        adapter: renderer.gpu().info.name.clone(),
+        scene: scene_report,
+        real,
+        timings: demo.steps,
+        outputs: demo.outputs,
+    };
+    let json_path = args.output.join("scores.json");
+    closeup::io::write_bytes_atomic(
+        &json_path,
+        serde_json::to_string_pretty(&report)
+            .context("scores")?
+            .as_bytes(),
+    )
+    .map_err(closeup::Error::from)?;
+
+    print!("{}", report.scene.to_text());
+    println!("real frames:");
+    for r in &report.real {
+        println!(
+            "  {:<44} PSNR {:.2} dB  SSIM {:.4}",
+            r.method,
+            r.psnr.unwrap_or(f64::NAN),
+            r.ssim.unwrap_or(f64::NAN)
+        );
+    }
+    println!("adapter: {}", report.adapter);
+    println!("timings:");
+    for s in &report.timings {
+        println!("  {:<44} {:>7.2} s", s.name, s.seconds);
+    }
+    println!("  {:<44} {:>7.2} s", "total", started.elapsed().as_secs_f64());
+    println!("outputs (scores in {}):", json_path.display());
+    for o in &report.outputs {
+        println!("  {o}");
     }
     Ok(())
-}
-
-fn grey(level: &closeup::render::HostLevel) -> closeup::Image {
-    closeup::Image {
-        width: level.width,
-        height: level.height,
-        pixels: level.data.iter().map(|&v| [v, v, v, 1.0]).collect(),
-    }
-}
-
-fn display(p: &Path) -> String {
-    p.display().to_string()
 }

@@ -2,7 +2,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use closeup::eval::scene_eval::{baseline_rows, pipeline_rows, EvalReport, PipelineOptions, SceneData};
+use closeup::eval::scene_eval::{baseline_rows, pipeline_rows, EvalReport, SceneData};
+use closeup::pipeline::PipelineOptions;
 
 use super::{CliResult, GlobalArgs};
 
@@ -23,7 +24,7 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> CliResult {
     let mut rows = baseline_rows(&data);
     if !args.baselines_only {
         let renderer = global.renderer()?;
-        rows.extend(pipeline_rows(&renderer, &data, &PipelineOptions::default())?);
+        rows.extend(pipeline_rows(&renderer, &data, &PipelineOptions::for_video())?);
     }
     let report = EvalReport::new(&data, rows);
     if args.json {

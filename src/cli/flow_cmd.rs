@@ -28,21 +28,28 @@ pub struct FlowParamArgs {
     /// LK window Gaussian sigma in pixels.
     #[arg(long, default_value_t = FlowParams::default().window_sigma)]
     pub flow_window_sigma: f32,
-    /// Warp-and-solve iterations per level.
+    /// Warp-and-solve iterations at the finest LK level.
     #[arg(long, default_value_t = FlowParams::default().iterations)]
     pub flow_iterations: u32,
+    /// Extra warp-and-solve iterations at each coarser level.
+    #[arg(long, default_value_t = FlowParams::default().coarse_extra_iterations)]
+    pub flow_coarse_extra_iterations: u32,
     /// Regularisation added to the structure tensor.
     #[arg(long, default_value_t = FlowParams::default().regularisation)]
     pub flow_regularisation: f32,
-    /// Skip the 3x3 median between levels.
-    #[arg(long)]
-    pub flow_no_median: bool,
+    /// Offset (pixels of the level) of the neighbours whose flow each pixel tries after each
+    /// level's LK (0 = no candidate selection).
+    #[arg(long, default_value_t = FlowParams::default().select_offset)]
+    pub flow_select_offset: u32,
     /// Forward-backward error (px) above which a pixel counts as occluded.
     #[arg(long, default_value_t = FlowParams::default().fb_threshold)]
     pub flow_fb_threshold: f32,
     /// Iterations of the edge-aware, confidence-weighted smoothing.
     #[arg(long, default_value_t = FlowParams::default().smoothing_iterations)]
     pub flow_smoothing_iterations: u32,
+    /// At most this many smoothing iterations at the finest LK level.
+    #[arg(long, default_value_t = FlowParams::default().finest_smoothing_iterations)]
+    pub flow_finest_smoothing_iterations: u32,
     /// Radius of the edge-aware smoothing.
     #[arg(long, default_value_t = FlowParams::default().smoothing_radius)]
     pub flow_smoothing_radius: u32,
@@ -61,7 +68,9 @@ impl FlowParamArgs {
             window_sigma: self.flow_window_sigma,
             iterations: self.flow_iterations,
             regularisation: self.flow_regularisation,
-            median: !self.flow_no_median,
+            coarse_extra_iterations: self.flow_coarse_extra_iterations,
+            select_offset: self.flow_select_offset,
+            finest_smoothing_iterations: self.flow_finest_smoothing_iterations,
             fb_threshold: self.flow_fb_threshold,
             smoothing_iterations: self.flow_smoothing_iterations,
             smoothing_radius: self.flow_smoothing_radius,

@@ -5,10 +5,9 @@ use std::path::{Path, PathBuf};
 use anyhow::anyhow;
 use clap::Args;
 use closeup::io;
-use closeup::views::{overlay_fig4, ViewParams, T_MAX, T_MIN};
+use closeup::views::{overlay_fig4, T_MAX, T_MIN};
 
-use super::flow_cmd::FlowParamArgs;
-use super::{CliResult, Failure, GlobalArgs};
+use super::{CliResult, Failure, GlobalArgs, PipelineArgs};
 
 #[derive(Args)]
 pub struct InterpolateArgs {
@@ -31,7 +30,7 @@ pub struct InterpolateArgs {
     #[arg(long, value_name = "FIG4.png")]
     pub overlay: Option<PathBuf>,
     #[command(flatten)]
-    pub flow: FlowParamArgs,
+    pub pipeline: PipelineArgs,
 }
 
 /// Parses `0.25,0.5,0.75` into (t as typed-and-parsed f64, t as f32).
@@ -78,17 +77,14 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
             ts.len()
         )));
     }
-    let flow_params = args.flow.params();
-    flow_params
-        .validate()
-        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let options = args.pipeline.options()?;
     let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
     let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
     check_same_size(&args.a, &a, &args.b, &b)?;
     let renderer = global.renderer()?;
     let started = std::time::Instant::now();
     let ts32: Vec<f32> = ts.iter().map(|&t| t as f32).collect();
-    let views = renderer.interpolate(&a, &b, &ts32, &flow_params, &ViewParams::default())?;
+    let views = renderer.synthesize_views(&a, &b, &ts32, &options)?;
     let overlay = match &args.overlay {
         Some(_) => Some(overlay_fig4(&views)?),
         None => None,

@@ -1,5 +1,6 @@
 //! Argument parsing and the subcommands.
 
+mod bench_cmd;
 mod demo_cmd;
 mod colour_cmd;
 mod eval_cmd;
@@ -9,6 +10,7 @@ mod register_cmd;
 mod interpolate_cmd;
 mod scene_cmd;
 mod sequence_cmd;
+mod zoom_cmd;
 
 use clap::{Args, Parser, Subcommand};
 
@@ -74,12 +76,16 @@ pub enum Command {
     Eval(eval_cmd::EvalArgs),
     /// Offline frame generation: N−1 interpolated frames between consecutive frames.
     Sequence(sequence_cmd::SequenceArgs),
+    /// Interpolation speed: per-pass GPU time, wall time per frame, frames per second.
+    Bench(bench_cmd::BenchArgs),
     /// The main job on the bundled assets: figures, scores and timings.
     Demo(demo_cmd::DemoArgs),
     /// Optical flow both ways (pyramid Lucas-Kanade on the GPU), confidence and visualisation.
     Flow(flow_cmd::FlowArgs),
     /// Virtual views at t between (or beyond) the two photographs (the paper's Fig. 4).
     Interpolate(interpolate_cmd::InterpolateArgs),
+    /// Close-up by flow-driven radial stretch: a camera moved towards a point (the paper's Fig. 5).
+    Zoom(zoom_cmd::ZoomArgs),
     /// Colour correction of B towards A (3-section transfer function LUT).
     Colour(colour_cmd::ColourArgs),
     /// Register B onto A's image plane (homography), removing camera rotation.
@@ -92,10 +98,64 @@ pub fn run(cli: Cli) -> CliResult {
         Command::Scene(args) => scene_cmd::run(&cli.global, args),
         Command::Eval(args) => eval_cmd::run(&cli.global, args),
         Command::Demo(args) => demo_cmd::run(&cli.global, args),
+        Command::Bench(args) => bench_cmd::run(&cli.global, args),
         Command::Sequence(args) => sequence_cmd::run(&cli.global, args),
         Command::Flow(args) => flow_cmd::run(&cli.global, args),
         Command::Colour(args) => colour_cmd::run(&cli.global, args),
         Command::Register(args) => register_cmd::run(&cli.global, args),
         Command::Interpolate(args) => interpolate_cmd::run(&cli.global, args),
+        Command::Zoom(args) => zoom_cmd::run(&cli.global, args),
+    }
+}
+
+/// The pipeline options shared by flow, interpolate, zoom and sequence.
+#[derive(Args, Clone)]
+pub struct PipelineArgs {
+    /// Colour correction (paper §2.2): `flow` corrects only what the flow estimator sees,
+    /// `all` the outputs too, `off` none.
+    #[arg(long, default_value = "flow", value_name = "flow|all|off")]
+    pub colour: String,
+    /// Map B's colours to A's (`a`) or both to their mean (`mean`).
+    #[arg(long, default_value = "a", value_name = "a|mean")]
+    pub colour_to: String,
+    /// Registration (paper §2.1): `off`, `auto` (estimate a homography that removes camera
+    /// rotation), or a homography file (3×3 row-major, x_A ~ H·x_B).
+    #[arg(long, default_value = "off", value_name = "off|auto|FILE")]
+    pub register: String,
+    #[command(flatten)]
+    pub flow: flow_cmd::FlowParamArgs,
+}
+
+impl PipelineArgs {
+    pub fn options(&self) -> Result<closeup::pipeline::PipelineOptions, Failure> {
+        let colour = self
+            .colour
+            .parse()
+            .map_err(|e: String| Failure::Usage(format!("--colour: {e}")))?;
+        let colour_target = self
+            .colour_to
+            .parse()
+            .map_err(|e: String| Failure::Usage(format!("--colour-to: {e}")))?;
+        let register: closeup::align::RegisterMode = self
+            .register
+            .parse()
+            .map_err(|e: String| Failure::Usage(format!("--register: {e}")))?;
+        if let closeup::align::RegisterMode::File(path) = &register {
+            if !path.is_file() {
+                return Err(Failure::Runtime(anyhow::anyhow!(
+                    "--register '{}': no such homography file (expected off, auto or a file)",
+                    path.display()
+                )));
+            }
+        }
+        let flow = self.flow.params();
+        flow.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+        Ok(closeup::pipeline::PipelineOptions {
+            flow,
+            colour,
+            colour_target,
+            register,
+            ..Default::default()
+        })
     }
 }

@@ -3,12 +3,12 @@ use std::path::PathBuf;
 use anyhow::anyhow;
 use clap::Args;
 
-use closeup::pipeline::{GpuInterpolator, InterpolateOptions};
+use closeup::pipeline::GpuInterpolator;
 use closeup::sequence::{
     is_video_path, open_input, parse_range, run_sequence, CutPolicy, Output, SequenceOptions,
 };
 
-use super::{CliResult, Failure, GlobalArgs};
+use super::{CliResult, Failure, GlobalArgs, PipelineArgs};
 
 #[derive(Args)]
 pub struct SequenceArgs {
@@ -33,6 +33,8 @@ pub struct SequenceArgs {
     /// Frame rate of a folder input, for a video output.
     #[arg(long, default_value = "25")]
     fps: u32,
+    #[command(flatten)]
+    pipeline: PipelineArgs,
 }
 
 pub fn run(global: &GlobalArgs, args: SequenceArgs) -> CliResult {
@@ -46,6 +48,7 @@ pub fn run(global: &GlobalArgs, args: SequenceArgs) -> CliResult {
         Some(r) => Some(parse_range(r).map_err(|e| Failure::Usage(format!("--range {e}")))?),
         None => None,
     };
+    let pipeline = args.pipeline.options()?;
     let input = open_input(&args.input)?;
     let output = if is_video_path(&args.output) {
         Output::Video(args.output.clone())
@@ -66,7 +69,7 @@ pub fn run(global: &GlobalArgs, args: SequenceArgs) -> CliResult {
         }
     }
     let renderer = global.renderer()?;
-    let mut interpolator = GpuInterpolator::new(&renderer, InterpolateOptions::default());
+    let mut interpolator = GpuInterpolator::new(&renderer, pipeline);
     let options = SequenceOptions {
         factor: args.factor,
         range,
@@ -87,6 +90,13 @@ pub fn run(global: &GlobalArgs, args: SequenceArgs) -> CliResult {
             summary.seconds,
             summary.frames_written as f64 / summary.seconds.max(1e-9)
         );
+        if let (Some(r100), Some(r1000)) = (summary.rss_at_100, summary.rss_at_1000) {
+            println!(
+                "memory: {:.1} MiB resident at output frame 100, {:.1} MiB at frame 1000",
+                r100 as f64 / 1048576.0,
+                r1000 as f64 / 1048576.0
+            );
+        }
         if summary.cuts.is_empty() {
             println!("no scene cuts detected");
         } else {

@@ -317,25 +317,20 @@ impl EvalReport {
     }
 }
 
-/// What the pipeline rows of the table use.
-#[derive(Clone, Debug, Default)]
-pub struct PipelineOptions {
-    pub flow: crate::flow::FlowParams,
-    pub views: crate::views::ViewParams,
-}
-
 /// The pipeline's rows: estimated flow against the truth (with the occlusion it detects), views
-/// from estimated flow, and views from the exact flow (the ceiling of the view synthesis).
+/// from estimated flow, views from the exact flow (the ceiling of the view synthesis), and the
+/// close-ups from both.
 pub fn pipeline_rows(
     renderer: &crate::Renderer,
     data: &SceneData,
-    options: &PipelineOptions,
+    options: &crate::pipeline::PipelineOptions,
 ) -> Result<Vec<EvalRow>> {
     let mut rows = Vec::new();
     let (a, b) = (data.view_a(), data.view_b());
     let started = std::time::Instant::now();
-    let flow = renderer.flow(a, b, &options.flow)?;
+    let pair = renderer.prepare_pair(a, b, options)?;
     let flow_seconds = started.elapsed().as_secs_f64();
+    let flow = &pair.flow;
     for (direction, estimate, occlusion, truth) in [
         ("01", &flow.forward, &flow.occlusion_forward, &data.occ_01),
         ("10", &flow.backward, &flow.occlusion_backward, &data.occ_10),
@@ -353,16 +348,7 @@ pub fn pipeline_rows(
         return Ok(rows);
     }
     let started = std::time::Instant::now();
-    let views = renderer.views_from_flow(
-        a,
-        b,
-        &flow.forward,
-        &flow.backward,
-        Some(&flow.confidence_forward),
-        Some(&flow.confidence_backward),
-        &ts,
-        &options.views,
-    )?;
+    let views = renderer.views_of_pair(&pair, &ts, options)?;
     let view_seconds = started.elapsed().as_secs_f64() / ts.len() as f64;
     for ((t, truth), view) in inner.iter().zip(&views) {
         let mut row = view_row("closeup", *t, view, truth);
@@ -382,5 +368,12 @@ pub fn pipeline_rows(
     for ((t, truth), view) in inner.iter().zip(&exact) {
         rows.push(view_row("closeup (true flow)", *t, view, truth));
     }
+    rows.extend(crate::zoom::zoom_rows(
+        renderer,
+        data,
+        Some(flow),
+        &options.flow,
+        &options.views,
+    )?);
     Ok(rows)
 }

@@ -33,23 +33,34 @@ pub struct FlowParams {
     /// Stop halving when the short side would drop below this.
     pub min_level_side: u32,
     /// Finest level at which LK runs (0 = full resolution). Above 0 the flow of that level is
-    /// upsampled and refined only by the edge-aware filter, which is much faster.
+    /// upsampled to full resolution by one edge-aware pass, which is much faster.
     pub finest_level: u32,
+    /// LK also stops at the first level (at or above `finest_level`) with at most this many
+    /// pixels, so that the cost of the estimate does not grow with the image (0 = no limit).
+    pub max_work_pixels: u32,
     /// Gaussian window: taps each side and sigma, in pixels of the level.
     pub window_radius: u32,
     pub window_sigma: f32,
-    /// Warp-and-solve iterations per level.
+    /// Warp-and-solve iterations at the finest LK level, and how many more at each coarser one
+    /// (cheap there, and they settle the large motions).
     pub iterations: u32,
+    pub coarse_extra_iterations: u32,
     /// Added to the structure tensor's diagonal so flat regions stay put.
     pub regularisation: f32,
     /// Largest update of one iteration, in pixels of the level.
     pub max_step: f32,
-    /// 3×3 median of the flow after each level.
-    pub median: bool,
+    /// Candidate selection after each level's LK (0 = off): every pixel also tries the flow of
+    /// the pixels this far away (pixels of the level) along ±x and ±y, and keeps the one whose
+    /// small colour-weighted patch matches best.
+    pub select_offset: u32,
+    /// LK iterations after the selection, which refine the adopted vectors to sub-pixel.
+    pub refine_iterations: u32,
     /// Forward–backward error (px) at which confidence falls to 1/e and a pixel counts occluded.
     pub fb_threshold: f32,
-    /// Iterations, radius and spatial sigma of the confidence-weighted joint-bilateral filter.
+    /// Iterations, radius and spatial sigma of the confidence-weighted joint-bilateral filter
+    /// (at the finest LK level at most `finest_smoothing_iterations`).
     pub smoothing_iterations: u32,
+    pub finest_smoothing_iterations: u32,
     pub smoothing_radius: u32,
     pub smoothing_sigma: f32,
     /// Luma distance at which the filter's weight falls to 1/√e.
@@ -67,14 +78,18 @@ impl Default for FlowParams {
             levels: 8,
             min_level_side: 16,
             finest_level: 1,
+            max_work_pixels: 0,
             window_radius: 4,
             window_sigma: 2.0,
             iterations: 4,
+            coarse_extra_iterations: 2,
             regularisation: 1e-4,
             max_step: 2.0,
-            median: true,
+            select_offset: 2,
+            refine_iterations: 2,
             fb_threshold: 1.0,
             smoothing_iterations: 3,
+            finest_smoothing_iterations: 1,
             smoothing_radius: 3,
             smoothing_sigma: 2.0,
             colour_sigma: 0.06,
@@ -90,8 +105,8 @@ impl FlowParams {
         if self.levels == 0 {
             return bad("levels must be at least 1");
         }
-        if self.window_radius == 0 || self.window_radius > 16 {
-            return bad("window radius must be in 1..=16");
+        if self.window_radius == 0 || self.window_radius > 4 {
+            return bad("window radius must be in 1..=4");
         }
         if self.smoothing_radius > 8 {
             return bad("smoothing radius must be at most 8");
@@ -114,7 +129,13 @@ impl FlowParams {
         if !(self.texture_threshold.is_finite() && self.texture_threshold >= 0.0) {
             return bad("texture threshold must be a non-negative number");
         }
-        if self.iterations > 100 || self.smoothing_iterations > 100 {
+        if self.select_offset > 16 {
+            return bad("select offset must be at most 16");
+        }
+        if self.iterations > 100
+            || self.coarse_extra_iterations > 100
+            || self.smoothing_iterations > 100
+        {
             return bad("at most 100 iterations");
         }
         Ok(())
@@ -142,13 +163,15 @@ pub struct FlowPasses {
     blur_v: wgpu::ComputePipeline,
     residual: wgpu::ComputePipeline,
     solve: wgpu::ComputePipeline,
-    median: wgpu::ComputePipeline,
+    select: wgpu::ComputePipeline,
     upsample: wgpu::ComputePipeline,
     fb_check: wgpu::ComputePipeline,
     fill_h: wgpu::ComputePipeline,
     fill_v: wgpu::ComputePipeline,
+    final_up: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
+    host: Mutex<Option<HostIo>>,
     sparse: sparse::SparsePasses,
 }
 
@@ -163,13 +186,15 @@ impl PassSet for FlowPasses {
             blur_v: gpu.compute_pipeline("flow_window_blur", "vertical")?,
             residual: gpu.compute_pipeline("flow_residual", "main")?,
             solve: gpu.compute_pipeline("flow_solve", "main")?,
-            median: gpu.compute_pipeline("flow_median", "main")?,
+            select: gpu.compute_pipeline("flow_select", "main")?,
             upsample: gpu.compute_pipeline("flow_upsample", "main")?,
             fb_check: gpu.compute_pipeline("flow_fb_check", "main")?,
             fill_h: gpu.compute_pipeline("flow_fill", "horizontal")?,
             fill_v: gpu.compute_pipeline("flow_fill", "vertical")?,
+            final_up: gpu.compute_pipeline("flow_final", "main")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
+            host: Mutex::new(None),
             sparse: sparse::SparsePasses::new(gpu)?,
         })
     }
@@ -182,22 +207,27 @@ struct PoolKey {
     levels: u32,
     min_side: u32,
     finest: u32,
-    median: bool,
-    /// Whether the fill leaves a level's flow in the other buffer (it does not: each iteration
-    /// is a horizontal and a vertical half, there and back).
-    fill_odd: bool,
+    select: bool,
 }
 
-/// Everything of one direction at every level.
+/// Everything of one direction at every visited level.
 struct Direction {
-    /// Per level: the flow being solved, and the median's / fill's other buffer.
+    /// Per level: the flow being solved, and the selection's / fill's other buffer (empty
+    /// placeholders below the finest LK level).
     flow: Vec<wgpu::Buffer>,
     flow_alt: Vec<wgpu::Buffer>,
+    /// Confidence at the level being solved (sized for the finest LK level).
     confidence: wgpu::Buffer,
     /// Indexed by level; `None` for levels that are not visited.
     levels: Vec<Option<LevelBinds>>,
-    /// Which buffer holds the final flow of level 0 (0 = `flow[0]`, 1 = `flow_alt[0]`).
-    final0: usize,
+    /// Full-resolution results when LK stops above level 0 (else the level-0 buffers are).
+    full: Option<FullRes>,
+}
+
+struct FullRes {
+    flow: wgpu::Buffer,
+    confidence: wgpu::Buffer,
+    bind: wgpu::BindGroup,
 }
 
 struct LkBinds {
@@ -207,39 +237,45 @@ struct LkBinds {
     residual: wgpu::BindGroup,
     mismatch_h: wgpu::BindGroup,
     solve: wgpu::BindGroup,
-    median: Option<wgpu::BindGroup>,
+    /// Selection `flow` → `flow_alt`, and the residual and solve of the refinement on `flow_alt`.
+    select: Option<[wgpu::BindGroup; 3]>,
 }
 
 struct LevelBinds {
     /// From the previous visited (coarser) level; `None` at the coarsest, which starts at zero.
     upsample: Option<wgpu::BindGroup>,
-    /// `None` at full resolution when LK stops at a coarser level.
-    lk: Option<LkBinds>,
+    lk: LkBinds,
     /// Bound to the other direction's flow; filled in once both directions exist.
     fb_check: Option<wgpu::BindGroup>,
     /// Fill halves: horizontal solved → other, vertical other → solved.
     fill: [wgpu::BindGroup; 2],
-    /// Buffer holding the flow before the fill (0 = `flow`, 1 = `flow_alt`).
+    /// Buffer holding the flow before (and after) the fill (0 = `flow`, 1 = `flow_alt`).
     solved: usize,
 }
 
 struct FlowResources {
     sizes: Vec<(u32, u32)>,
-    /// Visited levels, coarse to fine.
+    /// Visited (LK) levels, coarse to fine.
     order: Vec<usize>,
     pyramids: [Pyramid; 2],
     params: Vec<wgpu::Buffer>,
     dirs: [Direction; 2],
-    timer: Timer,
 }
 
-/// Levels visited, coarse to fine: LK from the coarsest to `finest`, then full resolution.
+/// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
+/// copy destinations) of `width * height` elements.
+pub struct FlowTargets<'a> {
+    /// `array<vec2<f32>>`, A→B and B→A, in pixels.
+    pub forward: &'a wgpu::Buffer,
+    pub backward: &'a wgpu::Buffer,
+    /// `array<f32>` in [0, 1]; below [`OCCLUDED_BELOW`] a pixel counts occluded.
+    pub confidence_forward: &'a wgpu::Buffer,
+    pub confidence_backward: &'a wgpu::Buffer,
+}
+
+/// LK levels, coarse to fine: from the coarsest to `finest`.
 fn visit_order(n: usize, finest: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (finest..n).rev().collect();
-    if finest > 0 {
-        order.push(0);
-    }
-    order
+    (finest..n).rev().collect()
 }
 
 impl FlowPasses {
@@ -249,7 +285,7 @@ impl FlowPasses {
         let finest = (key.finest as usize).min(n - 1);
         let order = visit_order(n, finest);
         let px = |(w, h): (u32, u32)| w as u64 * h as u64;
-        let full = px(sizes[0]);
+        let work = px(sizes[finest]);
         let pyramids = [
             self.pyramid.allocate(gpu, "flow pyramid A", &sizes),
             self.pyramid.allocate(gpu, "flow pyramid B", &sizes),
@@ -263,41 +299,42 @@ impl FlowPasses {
             })
             .collect();
         let tensors = [
-            gpu.storage_buffer("flow A→B tensor", full * 16),
-            gpu.storage_buffer("flow B→A tensor", full * 16),
+            gpu.storage_buffer("flow A→B tensor", work * 16),
+            gpu.storage_buffer("flow B→A tensor", work * 16),
         ];
         let make_dir = |d: usize| -> Direction {
             let name = ["A→B", "B→A"][d];
             let (tpl, tgt) = (&pyramids[d], &pyramids[1 - d]);
             let tensor = &tensors[d];
-            let grad = gpu.storage_buffer(&format!("flow {name} gradients"), full * 8);
-            let scratch = gpu.storage_buffer(&format!("flow {name} products"), full * 16);
-            let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), full * 16);
-            let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), full * 4);
+            let grad = gpu.storage_buffer(&format!("flow {name} gradients"), work * 8);
+            let scratch = gpu.storage_buffer(&format!("flow {name} products"), work * 16);
+            let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), work * 16);
+            let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), work * 4);
+            let level_px = |l: usize| if l >= finest { px(sizes[l]) } else { 1 };
             let flow: Vec<wgpu::Buffer> = (0..n)
-                .map(|l| gpu.storage_buffer(&format!("flow {name} level {l}"), px(sizes[l]) * 8))
+                .map(|l| gpu.storage_buffer(&format!("flow {name} level {l}"), level_px(l) * 8))
                 .collect();
             let flow_alt: Vec<wgpu::Buffer> = (0..n)
                 .map(|l| {
-                    gpu.storage_buffer(&format!("flow {name} level {l} alt"), px(sizes[l]) * 8)
+                    gpu.storage_buffer(&format!("flow {name} level {l} alt"), level_px(l) * 8)
                 })
                 .collect();
             let mut levels: Vec<Option<LevelBinds>> = (0..n).map(|_| None).collect();
             let mut previous_final: Option<&wgpu::Buffer> = None;
-            let mut final0 = 0;
             for &l in &order {
                 let p = &params[l];
                 let label = |s: &str| format!("flow {name} level {l} {s}");
                 let bufs = [&flow[l], &flow_alt[l]];
+                let tpl_l = &tpl.levels[l].buffer;
+                let tgt_l = &tgt.levels[l].buffer;
                 let upsample = previous_final.map(|src| {
                     gpu.bind_buffers(&label("upsample"), &self.upsample, &[p, src, &flow[l]])
                 });
-                let has_lk = l >= finest;
-                let lk = has_lk.then(|| LkBinds {
+                let lk = LkBinds {
                     gradients: gpu.bind_buffers(
                         &label("gradients"),
                         &self.gradients,
-                        &[p, &tpl.levels[l].buffer, &grad, &scratch],
+                        &[p, tpl_l, &grad, &scratch],
                     ),
                     tensor_h: gpu.bind_buffers(
                         &label("tensor h"),
@@ -312,14 +349,7 @@ impl FlowPasses {
                     residual: gpu.bind_buffers(
                         &label("residual"),
                         &self.residual,
-                        &[
-                            p,
-                            &tpl.levels[l].buffer,
-                            &tgt.levels[l].buffer,
-                            &grad,
-                            &flow[l],
-                            &scratch,
-                        ],
+                        &[p, tpl_l, tgt_l, &grad, &flow[l], &scratch],
                     ),
                     mismatch_h: gpu.bind_buffers(
                         &label("mismatch h"),
@@ -331,34 +361,41 @@ impl FlowPasses {
                         &self.solve,
                         &[p, tensor, &tmp, &flow[l]],
                     ),
-                    median: key.median.then(|| {
-                        gpu.bind_buffers(
-                            &label("median"),
-                            &self.median,
-                            &[p, &flow[l], &flow_alt[l]],
-                        )
+                    select: key.select.then(|| {
+                        [
+                            gpu.bind_buffers(
+                                &label("select"),
+                                &self.select,
+                                &[p, tpl_l, tgt_l, &flow[l], &flow_alt[l]],
+                            ),
+                            gpu.bind_buffers(
+                                &label("refine residual"),
+                                &self.residual,
+                                &[p, tpl_l, tgt_l, &grad, &flow_alt[l], &scratch],
+                            ),
+                            gpu.bind_buffers(
+                                &label("refine solve"),
+                                &self.solve,
+                                &[p, tensor, &tmp, &flow_alt[l]],
+                            ),
+                        ]
                     }),
-                });
-                let solved = usize::from(has_lk && key.median);
+                };
+                let solved = usize::from(key.select);
                 let (r, o) = (bufs[solved], bufs[1 - solved]);
-                let guide = &tpl.levels[l].buffer;
                 let fill = [
                     gpu.bind_buffers(
                         &label("fill 0"),
                         &self.fill_h,
-                        &[p, r, &confidence, guide, o],
+                        &[p, r, &confidence, tpl_l, o],
                     ),
                     gpu.bind_buffers(
                         &label("fill 1"),
                         &self.fill_v,
-                        &[p, o, &confidence, guide, r],
+                        &[p, o, &confidence, tpl_l, r],
                     ),
                 ];
-                let fin = (solved + usize::from(key.fill_odd)) % 2;
-                previous_final = Some(bufs[fin]);
-                if l == 0 {
-                    final0 = fin;
-                }
+                previous_final = Some(r);
                 levels[l] = Some(LevelBinds {
                     upsample,
                     lk,
@@ -367,12 +404,36 @@ impl FlowPasses {
                     solved,
                 });
             }
+            let full = (finest > 0).then(|| {
+                let full_px = px(sizes[0]);
+                let flow_full = gpu.storage_buffer(&format!("flow {name} full"), full_px * 8);
+                let conf_full =
+                    gpu.storage_buffer(&format!("flow {name} confidence full"), full_px * 4);
+                let bind = gpu.bind_buffers(
+                    &format!("flow {name} final"),
+                    &self.final_up,
+                    &[
+                        &params[0],
+                        previous_final.expect("at least one level"),
+                        &confidence,
+                        &tpl.levels[finest].buffer,
+                        &tpl.levels[0].buffer,
+                        &flow_full,
+                        &conf_full,
+                    ],
+                );
+                FullRes {
+                    flow: flow_full,
+                    confidence: conf_full,
+                    bind,
+                }
+            });
             Direction {
                 flow,
                 flow_alt,
                 confidence,
                 levels,
-                final0,
+                full,
             }
         };
         let mut dirs = [make_dir(0), make_dir(1)];
@@ -402,7 +463,6 @@ impl FlowPasses {
             pyramids,
             params,
             dirs,
-            timer: Timer::new(gpu, 256),
         }
     }
 
@@ -417,6 +477,7 @@ impl FlowPasses {
         } else {
             sizes[(l + 1).min(sizes.len() - 1)]
         };
+        let coarsest = l + 1 == sizes.len();
         FlowLevelParams {
             width: sizes[l].0,
             height: sizes[l].1,
@@ -424,8 +485,7 @@ impl FlowPasses {
             coarse_height: coarse.1,
             radius: params.window_radius,
             fill_radius: params.smoothing_radius,
-            // The texture term needs this level's tensor, which exists where LK ran.
-            count: u32::from(l >= finest && params.texture_threshold > 0.0),
+            count: u32::from(params.texture_threshold > 0.0),
             iterations: params.iterations,
             sigma: params.window_sigma,
             lambda: params.regularisation,
@@ -434,7 +494,12 @@ impl FlowPasses {
             colour_sigma: params.colour_sigma,
             fill_sigma: params.smoothing_sigma,
             min_eigen: params.texture_threshold,
-            _pad1: 0.0,
+            // Longer jumps where the level is coarse relative to the image's structures.
+            offset: if coarsest {
+                params.select_offset.max(1)
+            } else {
+                params.select_offset
+            },
             window: pack_weights(&reference::window(
                 params.window_radius,
                 params.window_sigma,
@@ -446,19 +511,26 @@ impl FlowPasses {
         }
     }
 
-    /// Records the whole dense pipeline for both directions into `encoder`.
+    /// Records the whole dense pipeline for both directions into `encoder`; the results are
+    /// left in each direction's full-resolution buffers (see [`output_buffers`]).
     fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        res: &mut FlowResources,
+        res: &FlowResources,
         params: &FlowParams,
+        mut timer: Option<&mut Timer>,
     ) {
-        let sizes = res.sizes.clone();
-        let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, bg, (w, h): (u32, u32)| {
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, bg, &[]);
-            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
-        };
+        let sizes = &res.sizes;
+        let dispatch =
+            |pass: &mut wgpu::ComputePass<'_>, pipeline, bg, (gx, gy): (u32, u32)| {
+                pass.set_pipeline(pipeline);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            };
+        // Workgroup counts: per pixel, four pixels along a row, four pixels down a column.
+        let px = |(w, h): (u32, u32)| (groups(w, 8), groups(h, 8));
+        let row4 = |(w, h): (u32, u32)| (groups(w.div_ceil(4), 8), groups(h, 8));
+        let col4 = |(w, h): (u32, u32)| (groups(w, 8), groups(h.div_ceil(4), 8));
         let coarsest = res.order[0];
         for d in 0..2 {
             encoder.clear_buffer(&res.dirs[d].flow[coarsest], 0, None);
@@ -466,71 +538,215 @@ impl FlowPasses {
         let FlowResources {
             pyramids,
             dirs,
-            timer,
             order,
             ..
         } = res;
+        let finest = *order.last().expect("at least one level");
+        macro_rules! pass {
+            ($name:expr) => {
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some($name),
+                    timestamp_writes: timer.as_deref_mut().and_then(|t| t.pass_writes($name)),
+                })
+            };
+        }
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("flow pyramids"),
-                timestamp_writes: timer.pass_writes("flow pyramids"),
-            });
+            let mut pass = pass!("flow pyramids");
             self.pyramid.record(&mut pass, &pyramids[0]);
             self.pyramid.record(&mut pass, &pyramids[1]);
         }
         for &l in order.iter() {
             let size = sizes[l];
-            for dir in dirs.iter() {
-                let lb = dir.levels[l].as_ref().expect("visited");
-                if let Some(bg) = &lb.upsample {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("flow upsample"),
-                        timestamp_writes: timer.pass_writes("flow upsample"),
-                    });
-                    dispatch(&mut pass, &self.upsample, bg, size);
-                }
-                let Some(lk) = &lb.lk else { continue };
-                {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("flow tensor"),
-                        timestamp_writes: timer.pass_writes("flow tensor"),
-                    });
-                    dispatch(&mut pass, &self.gradients, &lk.gradients, size);
-                    dispatch(&mut pass, &self.blur_h, &lk.tensor_h, size);
-                    dispatch(&mut pass, &self.blur_v, &lk.tensor_v, size);
-                }
-                {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("flow lk"),
-                        timestamp_writes: timer.pass_writes("flow lk"),
-                    });
-                    for _ in 0..params.iterations {
-                        dispatch(&mut pass, &self.residual, &lk.residual, size);
-                        dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, size);
-                        dispatch(&mut pass, &self.solve, &lk.solve, size);
-                    }
-                    if let Some(bg) = &lk.median {
-                        dispatch(&mut pass, &self.median, bg, size);
+            // Coarse levels are cheap: more iterations there settle large motions.
+            let iterations = if l == finest {
+                params.iterations
+            } else {
+                params.iterations + params.coarse_extra_iterations
+            };
+            let smoothing = if l == finest {
+                params.smoothing_iterations.min(params.finest_smoothing_iterations)
+            } else {
+                params.smoothing_iterations
+            };
+            {
+                let mut pass = pass!("flow upsample");
+                for dir in dirs.iter() {
+                    let lb = dir.levels[l].as_ref().expect("visited");
+                    if let Some(bg) = &lb.upsample {
+                        dispatch(&mut pass, &self.upsample, bg, px(size));
                     }
                 }
             }
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("flow fb check and fill"),
-                timestamp_writes: timer.pass_writes("flow fb check and fill"),
-            });
+            for dir in dirs.iter() {
+                let lk = &dir.levels[l].as_ref().expect("visited").lk;
+                {
+                    let mut pass = pass!("flow tensor");
+                    dispatch(&mut pass, &self.gradients, &lk.gradients, row4(size));
+                    dispatch(&mut pass, &self.blur_h, &lk.tensor_h, row4(size));
+                    dispatch(&mut pass, &self.blur_v, &lk.tensor_v, col4(size));
+                }
+                for _ in 0..iterations {
+                    let mut pass = pass!("flow lk residual");
+                    dispatch(&mut pass, &self.residual, &lk.residual, row4(size));
+                    drop(pass);
+                    let mut pass = pass!("flow lk window");
+                    dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, row4(size));
+                    drop(pass);
+                    let mut pass = pass!("flow lk solve");
+                    dispatch(&mut pass, &self.solve, &lk.solve, col4(size));
+                }
+                if let Some([select, residual, solve]) = &lk.select {
+                    let mut pass = pass!("flow select");
+                    dispatch(&mut pass, &self.select, select, px(size));
+                    drop(pass);
+                    let mut pass = pass!("flow lk refine");
+                    for _ in 0..params.refine_iterations {
+                        dispatch(&mut pass, &self.residual, residual, row4(size));
+                        dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, row4(size));
+                        dispatch(&mut pass, &self.solve, solve, col4(size));
+                    }
+                }
+            }
+            let mut pass = pass!("flow fb check and fill");
             for dir in dirs.iter() {
                 let lb = dir.levels[l].as_ref().expect("visited");
                 if let Some(bg) = &lb.fb_check {
-                    dispatch(&mut pass, &self.fb_check, bg, size);
+                    dispatch(&mut pass, &self.fb_check, bg, px(size));
                 }
             }
             for dir in dirs.iter() {
                 let lb = dir.levels[l].as_ref().expect("visited");
-                for _ in 0..params.smoothing_iterations {
-                    dispatch(&mut pass, &self.fill_h, &lb.fill[0], size);
-                    dispatch(&mut pass, &self.fill_v, &lb.fill[1], size);
+                for _ in 0..smoothing {
+                    dispatch(&mut pass, &self.fill_h, &lb.fill[0], row4(size));
+                    dispatch(&mut pass, &self.fill_v, &lb.fill[1], col4(size));
                 }
             }
+        }
+        if dirs[0].full.is_some() {
+            let mut pass = pass!("flow final upsample");
+            for dir in dirs.iter() {
+                if let Some(full) = &dir.full {
+                    dispatch(&mut pass, &self.final_up, &full.bind, row4(sizes[0]));
+                }
+            }
+        }
+    }
+
+    /// Looks up (or allocates) the pooled resources for `width`×`height` and `params`, and
+    /// writes this call's per-level parameters.
+    fn resources<'p>(
+        &self,
+        gpu: &Gpu,
+        pool: &'p mut Vec<(PoolKey, FlowResources)>,
+        width: u32,
+        height: u32,
+        params: &FlowParams,
+    ) -> &'p mut FlowResources {
+        let min_side = params.min_level_side.max(4);
+        let key = PoolKey {
+            width,
+            height,
+            levels: params.levels,
+            min_side,
+            finest: effective_finest(params, width, height, min_side),
+            select: params.select_offset > 0,
+        };
+        let index = match pool.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                if pool.len() >= POOL_SIZE {
+                    pool.remove(0);
+                }
+                let res = self.allocate(gpu, key);
+                pool.push((key, res));
+                pool.len() - 1
+            }
+        };
+        let res = &mut pool[index].1;
+        let finest = *res.order.last().expect("at least one level");
+        for (l, buf) in res.params.iter().enumerate() {
+            let p = FlowPasses::level_params(params, &res.sizes, finest, l);
+            gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
+        }
+        res
+    }
+
+    /// Records the whole dense flow of two lumas already on the GPU (`array<f32>`, `width *
+    /// height`, values in [0, 1]; bring both to a common exposure first, e.g. with the colour
+    /// correction) into `encoder`: pyramids, LK for both directions, forward–backward check,
+    /// fill and the edge-aware upsampling, ending with copies into `targets`. Nothing is read
+    /// back. The per-size intermediate buffers are pooled inside `self`, and this call's
+    /// per-level parameters are written through the queue: submit before recording another
+    /// flow of the same size with different parameters.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_into(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        luma_a: &wgpu::Buffer,
+        luma_b: &wgpu::Buffer,
+        width: u32,
+        height: u32,
+        params: &FlowParams,
+        timer: Option<&mut Timer>,
+        targets: &FlowTargets<'_>,
+    ) -> Result<()> {
+        check_pair((width, height), (width, height))?;
+        params.validate()?;
+        gpu.check_size(width, height, 16)?;
+        let n = width as u64 * height as u64;
+        let small = [
+            (luma_a, n * 4),
+            (luma_b, n * 4),
+            (targets.forward, n * 8),
+            (targets.backward, n * 8),
+            (targets.confidence_forward, n * 4),
+            (targets.confidence_backward, n * 4),
+        ]
+        .iter()
+        .any(|(b, need)| b.size() < *need);
+        if small {
+            return Err(Error::Invalid(format!(
+                "flow buffers are too small for {width}x{height}"
+            )));
+        }
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let res = self.resources(gpu, &mut pool, width, height, params);
+        encoder.copy_buffer_to_buffer(luma_a, 0, &res.pyramids[0].levels[0].buffer, 0, n * 4);
+        encoder.copy_buffer_to_buffer(luma_b, 0, &res.pyramids[1].levels[0].buffer, 0, n * 4);
+        self.record(encoder, res, params, timer);
+        let flows = [targets.forward, targets.backward];
+        let confs = [targets.confidence_forward, targets.confidence_backward];
+        for d in 0..2 {
+            let (f, c) = output_buffers(&res.dirs[d]);
+            encoder.copy_buffer_to_buffer(f, 0, flows[d], 0, n * 8);
+            encoder.copy_buffer_to_buffer(c, 0, confs[d], 0, n * 4);
+        }
+        Ok(())
+    }
+}
+
+/// The finest LK level: `finest_level`, or coarser while the level has more than
+/// `max_work_pixels` pixels, and never beyond the coarsest.
+fn effective_finest(params: &FlowParams, width: u32, height: u32, min_side: u32) -> u32 {
+    let sizes = level_sizes(width, height, min_side, params.levels);
+    let mut finest = (params.finest_level as usize).min(sizes.len() - 1);
+    while params.max_work_pixels > 0
+        && finest + 1 < sizes.len()
+        && sizes[finest].0 as u64 * sizes[finest].1 as u64 > params.max_work_pixels as u64
+    {
+        finest += 1;
+    }
+    finest as u32
+}
+
+/// The full-resolution flow and confidence of a direction.
+fn output_buffers(dir: &Direction) -> (&wgpu::Buffer, &wgpu::Buffer) {
+    match &dir.full {
+        Some(full) => (&full.flow, &full.confidence),
+        None => {
+            let solved = dir.levels[0].as_ref().expect("level 0 visited").solved;
+            ([&dir.flow[0], &dir.flow_alt[0]][solved], &dir.confidence)
         }
     }
 }
@@ -551,11 +767,6 @@ fn fill_weights(radius: u32, sigma: f32) -> Vec<f32> {
     (-r..=r)
         .map(|k| (-((k * k) as f32) / (2.0 * sigma * sigma)).exp())
         .collect()
-}
-
-/// The level-0 buffer that holds a direction's final flow.
-fn final_buffer(dir: &Direction) -> &wgpu::Buffer {
-    [&dir.flow[0], &dir.flow_alt[0]][dir.final0]
 }
 
 fn check_pair(a: (u32, u32), b: (u32, u32)) -> Result<()> {
@@ -623,68 +834,50 @@ impl Renderer {
         let gpu = self.gpu();
         gpu.check_size(width, height, 16)?;
         let passes = self.pass_set::<FlowPasses>()?;
-        let key = PoolKey {
-            width,
-            height,
-            levels: params.levels,
-            min_side: params.min_level_side.max(4),
-            finest: params.finest_level,
-            median: params.median,
-            fill_odd: false,
-        };
-        let mut pool = passes.pool.lock().unwrap_or_else(|p| p.into_inner());
-        let index = match pool.iter().position(|(k, _)| *k == key) {
-            Some(i) => i,
-            None => {
-                if pool.len() >= POOL_SIZE {
-                    pool.remove(0);
-                }
-                let res = passes.allocate(gpu, key);
-                pool.push((key, res));
-                pool.len() - 1
-            }
-        };
-        let res = &mut pool[index].1;
-        let finest = (params.finest_level as usize).min(res.sizes.len() - 1);
-        for (l, buf) in res.params.iter().enumerate() {
-            let p = FlowPasses::level_params(params, &res.sizes, finest, l);
-            gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));
-        }
         let (luma_a, luma_b) = match params.normalise {
             Normalise::Off => (luma_a.to_vec(), luma_b.to_vec()),
             Normalise::MeanStd => (standardise(luma_a), standardise(luma_b)),
             Normalise::Histogram => (equalise(luma_a), equalise(luma_b)),
         };
-        gpu.queue.write_buffer(
-            &res.pyramids[0].levels[0].buffer,
-            0,
-            bytemuck::cast_slice(&luma_a),
-        );
-        gpu.queue.write_buffer(
-            &res.pyramids[1].levels[0].buffer,
-            0,
-            bytemuck::cast_slice(&luma_b),
-        );
-
-        res.timer.reset();
+        let mut host = passes.host.lock().unwrap_or_else(|p| p.into_inner());
+        if host.as_ref().map(|h| h.size) != Some((width, height)) {
+            *host = Some(HostIo::new(gpu, width, height));
+        }
+        let io = host.as_mut().expect("just made");
+        gpu.queue
+            .write_buffer(&io.luma[0], 0, bytemuck::cast_slice(&luma_a));
+        gpu.queue
+            .write_buffer(&io.luma[1], 0, bytemuck::cast_slice(&luma_b));
+        io.timer.reset();
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("flow"),
             });
-        passes.record(&mut encoder, res, params);
-        res.timer.resolve(&mut encoder);
-        gpu.queue.submit([encoder.finish()]);
-        let timings = res.timer.results(gpu);
-
-        let read_flow = |d: usize| -> Result<FlowField> {
-            let buf = final_buffer(&res.dirs[d]);
-            Ok(to_flow(width, height, gpu.read_buffer(buf)?))
+        let targets = FlowTargets {
+            forward: &io.flow[0],
+            backward: &io.flow[1],
+            confidence_forward: &io.confidence[0],
+            confidence_backward: &io.confidence[1],
         };
-        let forward = read_flow(0)?;
-        let backward = read_flow(1)?;
+        passes.record_into(
+            gpu,
+            &mut encoder,
+            &io.luma[0],
+            &io.luma[1],
+            width,
+            height,
+            params,
+            Some(&mut io.timer),
+            &targets,
+        )?;
+        io.timer.resolve(&mut encoder);
+        gpu.queue.submit([encoder.finish()]);
+        let timings = io.timer.results(gpu);
+        let forward = to_flow(width, height, gpu.read_buffer(&io.flow[0])?);
+        let backward = to_flow(width, height, gpu.read_buffer(&io.flow[1])?);
         let read_conf = |d: usize| -> Result<Vec<f32>> {
-            let mut c: Vec<f32> = gpu.read_buffer(&res.dirs[d].confidence)?;
+            let mut c: Vec<f32> = gpu.read_buffer(&io.confidence[d])?;
             c.truncate(width as usize * height as usize);
             Ok(c)
         };
@@ -704,6 +897,37 @@ impl Renderer {
             confidence_backward,
             timings,
         })
+    }
+}
+
+/// Upload and result buffers of the host wrapper [`Renderer::flow`], kept for the last size.
+struct HostIo {
+    size: (u32, u32),
+    luma: [wgpu::Buffer; 2],
+    flow: [wgpu::Buffer; 2],
+    confidence: [wgpu::Buffer; 2],
+    timer: Timer,
+}
+
+impl HostIo {
+    fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
+        let n = width as u64 * height as u64;
+        Self {
+            size: (width, height),
+            luma: [
+                gpu.storage_buffer("flow luma A", n * 4),
+                gpu.storage_buffer("flow luma B", n * 4),
+            ],
+            flow: [
+                gpu.storage_buffer("flow forward", n * 8),
+                gpu.storage_buffer("flow backward", n * 8),
+            ],
+            confidence: [
+                gpu.storage_buffer("flow confidence forward", n * 4),
+                gpu.storage_buffer("flow confidence backward", n * 4),
+            ],
+            timer: Timer::new(gpu, 256),
+        }
     }
 }
 

@@ -7,7 +7,7 @@ pub mod timing;
 
 use std::borrow::Cow;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
@@ -80,6 +80,9 @@ pub struct Gpu {
     pub limits: wgpu::Limits,
     pub features: wgpu::Features,
     cache: Option<(wgpu::PipelineCache, PathBuf)>,
+    /// The first uncaptured GPU error since the last check: a validation error must fail the
+    /// operation that caused it, not leave garbage in an output that is then written.
+    uncaptured: Arc<Mutex<Option<String>>>,
 }
 
 fn device_type_rank(t: wgpu::DeviceType) -> u32 {
@@ -183,9 +186,16 @@ impl Gpu {
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
         let limits = device.limits();
         let features = device.features();
-        let handler: Arc<dyn wgpu::UncapturedErrorHandler> = Arc::new(|e: wgpu::Error| {
-            // wgpu's default handler panics; a render error must reach the user as a message.
-            log::error!("uncaptured GPU error: {e}");
+        let uncaptured = Arc::new(Mutex::new(None));
+        let sink = Arc::clone(&uncaptured);
+        let handler: Arc<dyn wgpu::UncapturedErrorHandler> = Arc::new(move |e: wgpu::Error| {
+            // wgpu's default handler panics; keep the first error for `check_errors` instead.
+            let first_line = e.to_string().lines().next().unwrap_or("").to_string();
+            log::debug!("uncaptured GPU error: {e}");
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            if slot.is_none() {
+                *slot = Some(format!("{first_line} ({})", error_detail(&e)));
+            }
         });
         device.on_uncaptured_error(handler);
         Self {
@@ -195,6 +205,7 @@ impl Gpu {
             limits,
             features,
             cache: None,
+            uncaptured,
         }
     }
 
@@ -233,6 +244,15 @@ impl Gpu {
                     let _ = std::fs::remove_file(&tmp);
                 }
             }
+        }
+    }
+
+    /// Fails with the first GPU error reported since the last call, if any.
+    pub fn check_errors(&self) -> Result<(), GpuError> {
+        let mut slot = self.uncaptured.lock().unwrap_or_else(|p| p.into_inner());
+        match slot.take() {
+            Some(msg) => Err(GpuError::Device(msg)),
+            None => Ok(()),
         }
     }
 
@@ -421,6 +441,8 @@ impl Gpu {
         rx.recv()
             .map_err(|e| GpuError::Readback(e.to_string()))?
             .map_err(|e| GpuError::Readback(e.to_string()))?;
+        // Every result leaves the GPU through here: refuse it if anything before went wrong.
+        self.check_errors()?;
         let data = {
             let view = staging
                 .get_mapped_range(..)
@@ -430,6 +452,17 @@ impl Gpu {
         staging.unmap();
         Ok(data)
     }
+}
+
+/// The innermost cause of a wgpu error, which names the resource at fault.
+fn error_detail(e: &wgpu::Error) -> String {
+    let mut source: Option<&dyn std::error::Error> = std::error::Error::source(e);
+    let mut last = e.to_string();
+    while let Some(s) = source {
+        last = s.to_string();
+        source = s.source();
+    }
+    last.lines().next().unwrap_or("").trim().to_string()
 }
 
 fn cache_dir() -> Option<PathBuf> {

@@ -28,6 +28,8 @@ pub const PASSES: &[(&str, &str)] = &[
         "flow_upsample",
         include_str!("../../shaders/flow_upsample.wgsl"),
     ),
+    ("flow_select", include_str!("../../shaders/flow_select.wgsl")),
+    ("flow_final", include_str!("../../shaders/flow_final.wgsl")),
     (
         "flow_fb_check",
         include_str!("../../shaders/flow_fb_check.wgsl"),

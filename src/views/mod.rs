@@ -195,6 +195,8 @@ pub struct ViewPasses {
     transfer: wgpu::ComputePipeline,
     holes_down: wgpu::ComputePipeline,
     holes_up: wgpu::ComputePipeline,
+    /// Bound in place of the targets buffer when splatting by the scaled flow (never read).
+    no_targets: wgpu::Buffer,
     pool: Mutex<Vec<PoolEntry>>,
 }
 
@@ -208,6 +210,7 @@ impl PassSet for ViewPasses {
             transfer: gpu.compute_pipeline("fuse_colour_transfer", "main")?,
             holes_down: gpu.compute_pipeline("holes_down", "main")?,
             holes_up: gpu.compute_pipeline("holes_up", "main")?,
+            no_targets: gpu.storage_buffer("views no targets", 16),
             pool: Mutex::new(Vec::new()),
         })
     }
@@ -318,7 +321,6 @@ impl ViewPasses {
         params: &ViewParams,
         outputs: &[&wgpu::Buffer],
     ) -> Result<()> {
-        params.validate()?;
         if ts.len() != outputs.len() {
             return Err(Error::Invalid(format!(
                 "{} values of t but {} output buffers",
@@ -326,6 +328,57 @@ impl ViewPasses {
                 outputs.len()
             )));
         }
+        let r = self.prepare(gpu, encoder, inputs, ts, params, outputs)?;
+        for (&t, out) in ts.iter().zip(outputs) {
+            self.record_view(gpu, encoder, inputs, &r, t, params, None, out);
+        }
+        Ok(())
+    }
+
+    /// Like [`ViewPasses::record`] for one t, but each source pixel lands where `targets` says
+    /// instead of at its scaled-flow position: `targets` holds, per source pixel of A then of B
+    /// (`2 × width × height` entries of `vec4<f32>`), the target position of its centre and its
+    /// local magnification m, and the pixel is splatted as ⌈m⌉² (at most 16) sub-samples over
+    /// its m × m footprint. Keys, z-test, fusion by t and hole filling are those of the views; a
+    /// target that is exactly the scaled-flow position with m = 1 splats exactly like a view.
+    /// This is how the close-up (DESIGN §2.6) reuses the view machinery.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_to_targets(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &ViewInputs<'_>,
+        t: f32,
+        params: &ViewParams,
+        targets: &wgpu::Buffer,
+        output: &wgpu::Buffer,
+    ) -> Result<()> {
+        let n = inputs.width as u64 * inputs.height as u64;
+        if targets.size() < 2 * n * 16 {
+            return Err(Error::Invalid(format!(
+                "splat targets buffer holds {} bytes, {}x{} needs {}",
+                targets.size(),
+                inputs.width,
+                inputs.height,
+                2 * n * 16
+            )));
+        }
+        let r = self.prepare(gpu, encoder, inputs, &[t], params, &[output])?;
+        self.record_view(gpu, encoder, inputs, &r, t, params, Some(targets), output);
+        Ok(())
+    }
+
+    /// Checks the inputs and records the per-pair key pass; returns the scratch of this size.
+    fn prepare(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &ViewInputs<'_>,
+        ts: &[f32],
+        params: &ViewParams,
+        outputs: &[&wgpu::Buffer],
+    ) -> Result<Arc<ViewResources>> {
+        params.validate()?;
         for &t in ts {
             check_t(t)?;
         }
@@ -383,71 +436,97 @@ impl ViewPasses {
             pass.set_bind_group(0, &keys_bind, &[]);
             pass.dispatch_workgroups(gx, gy, 2);
         }
+        Ok(r)
+    }
 
-        for (&t, out) in ts.iter().zip(outputs) {
-            let u = gpu.uniform_buffer("views params", &params.gpu_params(w, h, t));
-            let depth_bind = gpu.bind_buffers(
-                "splat_depth",
-                &self.depth,
-                &[&u, inputs.flow_ab, inputs.flow_ba, &r.keys, &r.depth],
-            );
-            let accum_bind = gpu.bind_buffers(
-                "splat_accumulate",
-                &self.accumulate,
-                &[
-                    &u,
-                    inputs.image_a,
-                    inputs.image_b,
-                    inputs.flow_ab,
-                    inputs.flow_ba,
-                    &r.keys,
-                    &r.depth,
-                    &r.accum,
-                ],
-            );
-            let fuse_bind = gpu.bind_buffers(
-                "fuse_views",
-                &self.fuse,
-                &[
-                    &u,
-                    &r.depth,
-                    &r.accum,
-                    &r.colour[0],
-                    &r.aux[0],
-                    &r.diff.colour[0],
-                    &r.diff.aux[0],
-                    &r.transfer,
-                ],
-            );
-            let transfer_bind = gpu.bind_buffers(
-                "fuse_colour_transfer",
-                &self.transfer,
-                &[&u, &r.diff.colour[0], &r.transfer, &r.colour[0]],
-            );
-            encoder.clear_buffer(&r.depth, 0, None);
-            encoder.clear_buffer(&r.accum, 0, None);
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("views"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&self.depth);
-            pass.set_bind_group(0, &depth_bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 2);
-            pass.set_pipeline(&self.accumulate);
-            pass.set_bind_group(0, &accum_bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 2);
-            pass.set_pipeline(&self.fuse);
-            pass.set_bind_group(0, &fuse_bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 1);
-            self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
-            pass.set_pipeline(&self.transfer);
-            pass.set_bind_group(0, &transfer_bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 1);
-            self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
-            drop(pass);
-            encoder.copy_buffer_to_buffer(&r.colour[0], 0, out, 0, n * 16);
-        }
-        Ok(())
+    /// The splat, fusion and hole filling of one view at t into `out`.
+    #[allow(clippy::too_many_arguments)]
+    fn record_view(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        inputs: &ViewInputs<'_>,
+        r: &ViewResources,
+        t: f32,
+        params: &ViewParams,
+        targets: Option<&wgpu::Buffer>,
+        out: &wgpu::Buffer,
+    ) {
+        let (w, h) = (inputs.width, inputs.height);
+        let n = w as u64 * h as u64;
+        let (gx, gy) = (groups(w, 8), groups(h, 8));
+        let mut gpu_params = params.gpu_params(w, h, t);
+        gpu_params.target_mode = targets.is_some() as u32;
+        let target_buf = targets.unwrap_or(&self.no_targets);
+        let u = gpu.uniform_buffer("views params", &gpu_params);
+        let depth_bind = gpu.bind_buffers(
+            "splat_depth",
+            &self.depth,
+            &[
+                &u,
+                inputs.flow_ab,
+                inputs.flow_ba,
+                &r.keys,
+                &r.depth,
+                target_buf,
+            ],
+        );
+        let accum_bind = gpu.bind_buffers(
+            "splat_accumulate",
+            &self.accumulate,
+            &[
+                &u,
+                inputs.image_a,
+                inputs.image_b,
+                inputs.flow_ab,
+                inputs.flow_ba,
+                &r.keys,
+                &r.depth,
+                &r.accum,
+                target_buf,
+            ],
+        );
+        let fuse_bind = gpu.bind_buffers(
+            "fuse_views",
+            &self.fuse,
+            &[
+                &u,
+                &r.depth,
+                &r.accum,
+                &r.colour[0],
+                &r.aux[0],
+                &r.diff.colour[0],
+                &r.diff.aux[0],
+                &r.transfer,
+            ],
+        );
+        let transfer_bind = gpu.bind_buffers(
+            "fuse_colour_transfer",
+            &self.transfer,
+            &[&u, &r.diff.colour[0], &r.transfer, &r.colour[0]],
+        );
+        encoder.clear_buffer(&r.depth, 0, None);
+        encoder.clear_buffer(&r.accum, 0, None);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("views"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.depth);
+        pass.set_bind_group(0, &depth_bind, &[]);
+        pass.dispatch_workgroups(gx, gy, 2);
+        pass.set_pipeline(&self.accumulate);
+        pass.set_bind_group(0, &accum_bind, &[]);
+        pass.dispatch_workgroups(gx, gy, 2);
+        pass.set_pipeline(&self.fuse);
+        pass.set_bind_group(0, &fuse_bind, &[]);
+        pass.dispatch_workgroups(gx, gy, 1);
+        self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
+        pass.set_pipeline(&self.transfer);
+        pass.set_bind_group(0, &transfer_bind, &[]);
+        pass.dispatch_workgroups(gx, gy, 1);
+        self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
+        drop(pass);
+        encoder.copy_buffer_to_buffer(&r.colour[0], 0, out, 0, n * 16);
     }
 }
 

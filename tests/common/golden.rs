@@ -19,9 +19,8 @@ pub fn check(name: &str, image: &Image, max_diff: u8) {
         eprintln!("blessed {}", golden_path.display());
         return;
     }
-    let golden = closeup::io::read_image(&golden_path).unwrap_or_else(|e| {
-        panic!("{e}; run with CLOSEUP_BLESS=1 to create the golden image")
-    });
+    let golden = closeup::io::read_image(&golden_path)
+        .unwrap_or_else(|e| panic!("{e}; run with CLOSEUP_BLESS=1 to create the golden image"));
     let actual = quantised(image);
     let mut worst = 0u8;
     let mut bad = 0usize;

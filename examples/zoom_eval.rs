@@ -1,0 +1,117 @@
+//! Close-up scores on the synthetic scenes: per scene, the mean PSNR over its zooms of simple
+//! magnification of the true view at t, of the close-up from estimated flow and from the exact
+//! flow. `cargo run --release --example zoom_eval -- [WxH] [scene ...]`; ZOOM_CLOSING and
+//! ZOOM_SMOOTH override the closing and smoothing radii (for ablations).
+use closeup::eval::scene_eval::SceneData;
+use closeup::eval::{psnr, simple_magnify};
+use closeup::flow::FlowParams;
+use closeup::views::ViewParams;
+use closeup::zoom::{ZoomOutput, ZoomParams};
+use closeup::{GpuOptions, Renderer};
+
+fn main() -> anyhow::Result<()> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let (w, h) = if args.first().is_some_and(|a| a.contains('x')) {
+        closeup::io::parse_size(&args.remove(0)).map_err(anyhow::Error::msg)?
+    } else {
+        (640, 480)
+    };
+    let names: Vec<String> = if args.is_empty() {
+        closeup::scene::scene_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        args
+    };
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u32>().ok());
+    let r = Renderer::new(&GpuOptions {
+        adapter: Some("llvmpipe".into()),
+        pipeline_cache: true,
+    })?;
+    let vp = ViewParams::default();
+    let mut all = [0.0f64; 3];
+    for name in &names {
+        let s = closeup::scene::render_scene(name, w, h)?;
+        let data = SceneData {
+            meta: s.meta.clone(),
+            views: s.views.clone(),
+            flow_01: s.flow_01.clone(),
+            flow_10: s.flow_10.clone(),
+            occ_01: s.occ_01.clone(),
+            occ_10: s.occ_10.clone(),
+            zooms: s.zooms.clone(),
+        };
+        let (a, b) = (data.view_a(), data.view_b());
+        let started = std::time::Instant::now();
+        let flow = r.flow(a, b, &FlowParams::default())?;
+        let flow_s = started.elapsed().as_secs_f64();
+        let mut sums = [0.0f64; 3];
+        for (z, truth) in data.meta.zooms.iter().zip(&data.zooms) {
+            let p = ZoomParams {
+                s: z.s as f32,
+                centre: Some([z.cx as f32, z.cy as f32]),
+                t: z.t as f32,
+                closing_radius: env("ZOOM_CLOSING"),
+                smooth_radius: env("ZOOM_SMOOTH"),
+                ..Default::default()
+            };
+            let mid = data.view_at(z.t).expect("view at t");
+            let simple = simple_magnify(mid, z.s as f32, z.cx as f32, z.cy as f32);
+            let t0 = std::time::Instant::now();
+            let est: ZoomOutput = r.zoom_from_flow(
+                a,
+                b,
+                &flow.forward,
+                &flow.backward,
+                Some(&flow.confidence_forward),
+                Some(&flow.confidence_backward),
+                &p,
+                &vp,
+            )?;
+            let est_s = t0.elapsed().as_secs_f64();
+            let gt = r.zoom_from_flow(a, b, &data.flow_01, &data.flow_10, None, None, &p, &vp)?;
+            let row = [
+                psnr(&simple, truth, None),
+                psnr(&est.image, truth, None),
+                psnr(&gt.image, truth, None),
+            ];
+            println!(
+                "{name:<9} s={} c=({},{}) simple {:6.2}  est {:6.2}  gt {:6.2}  (pc est {:.2} gt {:.2}, layers {} / {}, clamped {} / {}, {:.2} s)",
+                z.s, z.cx, z.cy, row[0], row[1], row[2], est.parallax_centre, gt.parallax_centre,
+                est.thresholds.len() + 1, gt.thresholds.len() + 1, est.clamped_pixels, gt.clamped_pixels, est_s
+            );
+            if std::env::var_os("ZOOM_DUMP").is_some() {
+                let d = std::path::Path::new("target/zoom_eval");
+                std::fs::create_dir_all(d)?;
+                let tag = format!("{name}_{}_{}_{}", z.s, z.cx, z.cy);
+                closeup::io::write_png(d.join(format!("{tag}_est.png")), &est.image)?;
+                closeup::io::write_png(d.join(format!("{tag}_gt.png")), &gt.image)?;
+                closeup::io::write_png(d.join(format!("{tag}_truth.png")), truth)?;
+                closeup::io::write_png(d.join(format!("{tag}_simple.png")), &simple)?;
+                closeup::io::write_png(d.join(format!("{tag}_overlay.png")), &est.overlay)?;
+                closeup::io::write_mask_png(d.join(format!("{tag}_mask.png")), &est.mask)?;
+            }
+            for k in 0..3 {
+                sums[k] += row[k];
+            }
+        }
+        let k = data.meta.zooms.len().max(1) as f64;
+        println!(
+            "{name:<9} MEAN over {} zooms: simple {:6.2}  est {:6.2} ({:+.2})  gt {:6.2} ({:+.2})  est-gt {:+.2}   [flow {:.1} s]",
+            data.meta.zooms.len(), sums[0] / k, sums[1] / k, (sums[1] - sums[0]) / k, sums[2] / k,
+            (sums[2] - sums[0]) / k, (sums[1] - sums[2]) / k, flow_s
+        );
+        for i in 0..3 {
+            all[i] += sums[i] / k;
+        }
+    }
+    let k = names.len() as f64;
+    println!(
+        "ALL MEAN simple {:.2} est {:.2} gt {:.2}",
+        all[0] / k,
+        all[1] / k,
+        all[2] / k
+    );
+    Ok(())
+}

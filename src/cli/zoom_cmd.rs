@@ -1,0 +1,122 @@
+//! `closeup zoom A B --zoom S [--center X,Y] [-t T] -o OUT.png [--simple S.png]
+//! [--overlay fig5.png] [--mask M.png]`: the close-up by flow-driven radial stretch.
+
+use std::path::PathBuf;
+
+use anyhow::anyhow;
+use clap::Args;
+use closeup::io;
+use closeup::views::check_t;
+use closeup::zoom::{check_centre, check_zoom, ZoomParams};
+
+use super::{CliResult, Failure, GlobalArgs, PipelineArgs};
+
+#[derive(Args)]
+pub struct ZoomArgs {
+    /// First image (view 0, t = 0).
+    pub a: PathBuf,
+    /// Second image (view 1, t = 1).
+    pub b: PathBuf,
+    /// Magnification at the depth of the surface under the centre, in (0, 8].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub zoom: f32,
+    /// Zoom centre in pixels of the view at t ((0, 0) = top-left corner); default: image centre.
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
+    pub center: Option<String>,
+    /// Position of the view the close-up starts from (0 = A, 1 = B).
+    #[arg(
+        short = 't',
+        long = "t",
+        default_value_t = 0.5,
+        allow_hyphen_values = true
+    )]
+    pub t: f32,
+    /// Output PNG: the close-up.
+    #[arg(short, long, value_name = "OUT.png")]
+    pub output: PathBuf,
+    /// Also write the simple 2-D magnification of the view at t (the paper's baseline).
+    #[arg(long, value_name = "SIMPLE.png")]
+    pub simple: Option<PathBuf>,
+    /// Also write the 50 % overlay of simple magnification and close-up (the paper's Fig. 5c).
+    #[arg(long, value_name = "FIG5.png")]
+    pub overlay: Option<PathBuf>,
+    /// Also write the foreground mask (A's pixel grid).
+    #[arg(long, value_name = "MASK.png")]
+    pub mask: Option<PathBuf>,
+    #[command(flatten)]
+    pub pipeline: PipelineArgs,
+}
+
+pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
+    let usage = |e: closeup::Error| Failure::Usage(e.to_string());
+    check_zoom(args.zoom).map_err(usage)?;
+    check_t(args.t).map_err(usage)?;
+    let centre = match &args.center {
+        Some(s) => {
+            let (x, y) = io::parse_point(s).map_err(Failure::Usage)?;
+            Some([x, y])
+        }
+        None => None,
+    };
+    let options = args.pipeline.options()?;
+    let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
+    let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
+    // The centre can only be checked against the image once its size is known; it is still a
+    // usage error, and nothing has been written yet.
+    if let Some(c) = centre {
+        check_centre(c, a.width, a.height).map_err(usage)?;
+    }
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Failure::Runtime(anyhow!(
+            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
+            args.a.display(),
+            a.width,
+            a.height,
+            args.b.display(),
+            b.width,
+            b.height
+        )));
+    }
+    let renderer = global.renderer()?;
+    let started = std::time::Instant::now();
+    let params = ZoomParams {
+        s: args.zoom,
+        centre,
+        t: args.t,
+        ..Default::default()
+    };
+    let out = renderer.synthesize_closeup(&a, &b, &params, &options)?;
+    io::write_png(&args.output, &out.image).map_err(anyhow::Error::from)?;
+    if let Some(p) = &args.simple {
+        io::write_png(p, &out.simple).map_err(anyhow::Error::from)?;
+    }
+    if let Some(p) = &args.overlay {
+        io::write_png(p, &out.overlay).map_err(anyhow::Error::from)?;
+    }
+    if let Some(p) = &args.mask {
+        io::write_mask_png(p, &out.mask).map_err(anyhow::Error::from)?;
+    }
+    if out.clamped {
+        eprintln!(
+            "warning: the zoom would reach or pass the nearest surface: the magnification of {} \
+             source pixels was clamped",
+            out.clamped_pixels
+        );
+    }
+    if !global.quiet {
+        eprintln!(
+            "close-up x{} about ({}, {}) at t = {} of {}x{} in {:.0} ms (parallax at the centre \
+             {:.2} px, {} depth layers)",
+            args.zoom,
+            out.centre[0],
+            out.centre[1],
+            args.t,
+            a.width,
+            a.height,
+            started.elapsed().as_secs_f64() * 1e3,
+            out.parallax_centre,
+            out.thresholds.len() + 1
+        );
+    }
+    Ok(())
+}

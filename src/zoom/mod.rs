@@ -1,0 +1,812 @@
+//! Close-ups by flow-driven radial stretch (DESIGN §2.6; the paper's §3 and Fig. 5).
+//!
+//! A camera dollied towards the point under c magnifies a surface at depth Z about c by
+//! `Z / (Z − d)`; parallax is proportional to 1/Z, so with nearness `n = parallax / parallax(c)`
+//! and zoom s (the magnification at c's depth) each pixel's magnification is
+//! `m = 1 / (1 − n (1 − 1/s))`. Per source pixel of A (flow F_AB) and of B (flow F_BA), on the GPU:
+//! parallax along the baseline direction, depth layers by parallax thresholds, a closing of the
+//! layers (the area enclosed by a near object's edge joins it), parallax smoothed within layers
+//! and not across them, m clamped where the dolly would reach the surface, and the target
+//! `c + m (q − c)` with q the pixel's position in the view at t. The view passes then splat both
+//! images to those targets with their z-test, fuse them by t and fill the holes from the
+//! background side ([`ViewPasses::record_to_targets`]).
+//!
+//! Three tiny reductions go through the host, each one small histogram read back once: the
+//! direction histogram (baseline direction and the largest |F|), the parallax histogram (layer
+//! thresholds) and the histogram of parallax around c (its median is parallax(c)).
+
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::eval::scene_eval::{EvalRow, SceneData};
+use crate::flow::{FlowOutput, FlowParams};
+use crate::gpu::{groups, Gpu, GpuError};
+use crate::gpu_data::ZoomPassParams;
+use crate::render::{PassSet, Renderer};
+use crate::types::{FlowField, Image, Mask};
+use crate::views::{check_t, ViewInputs, ViewParams, ViewPasses};
+
+/// Largest zoom accepted (and smallest: above 0).
+pub const ZOOM_MAX: f32 = 8.0;
+/// Angle bins of the direction histogram (keep in sync with `DIR_BINS` in
+/// shaders/shared/zoom_params.wgsl).
+const DIR_BINS: usize = 256;
+/// Flow shorter than this (px) does not vote for the direction (keep in sync with
+/// `DIR_MIN_FLOW`).
+const DIR_MIN_FLOW: f32 = 0.5;
+/// Bins of the parallax histograms over [−max |F|, max |F|].
+const PARALLAX_BINS: u32 = 4096;
+/// At most this many layer thresholds (8 layers) fit the uniform block.
+const MAX_THRESHOLDS: usize = 8;
+
+/// What to synthesise and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ZoomParams {
+    /// Magnification at the depth of the surface under the centre, in (0, [`ZOOM_MAX`]].
+    pub s: f32,
+    /// Zoom centre in the view at t (pixel coordinates, (0, 0) the top-left corner); `None`:
+    /// the image centre.
+    pub centre: Option<[f32; 2]>,
+    /// Position of the virtual view the close-up starts from.
+    pub t: f32,
+    /// Half-width (px) of the closing of the depth layers; `None`: 1/80 of the short side.
+    pub closing_radius: Option<u32>,
+    /// Half-width (px) of the within-layer smoothing of the parallax; `None`: 1/60 of the short
+    /// side.
+    pub smooth_radius: Option<u32>,
+    /// Radius (px) around the centre whose median parallax is parallax(c); `None`: 1/64 of the
+    /// short side, at least 2.
+    pub centre_radius: Option<f32>,
+    /// Magnification beyond which a pixel is clamped (and the clamp reported): the dolly would
+    /// reach or pass its surface. Raised to s where it is smaller.
+    pub max_magnification: f32,
+    /// Smallest fraction of the pixels a parallax layer must hold to get its own threshold.
+    pub min_layer_fraction: f32,
+}
+
+impl Default for ZoomParams {
+    fn default() -> Self {
+        Self {
+            s: 2.0,
+            centre: None,
+            t: 0.5,
+            closing_radius: None,
+            smooth_radius: None,
+            centre_radius: None,
+            max_magnification: 8.0,
+            min_layer_fraction: 0.01,
+        }
+    }
+}
+
+/// Checks a zoom factor: a number in (0, [`ZOOM_MAX`]].
+pub fn check_zoom(s: f32) -> Result<()> {
+    if !(s.is_finite() && s > 0.0 && s <= ZOOM_MAX) {
+        return Err(Error::Invalid(format!(
+            "zoom {s} is outside (0, {ZOOM_MAX}]"
+        )));
+    }
+    Ok(())
+}
+
+/// Checks a zoom centre against an image size: inside `[0, width] × [0, height]`.
+pub fn check_centre(c: [f32; 2], width: u32, height: u32) -> Result<()> {
+    let inside = |v: f32, hi: u32| v.is_finite() && (0.0..=hi as f32).contains(&v);
+    if !(inside(c[0], width) && inside(c[1], height)) {
+        return Err(Error::Invalid(format!(
+            "zoom centre ({}, {}) is outside the {width}x{height} image",
+            c[0], c[1]
+        )));
+    }
+    Ok(())
+}
+
+impl ZoomParams {
+    pub fn validate(&self, width: u32, height: u32) -> Result<()> {
+        check_zoom(self.s)?;
+        check_t(self.t)?;
+        check_centre(self.centre_or_default(width, height), width, height)?;
+        if !(self.max_magnification.is_finite() && self.max_magnification > 1.0) {
+            return Err(Error::Invalid(
+                "zoom: max magnification must be a number above 1".into(),
+            ));
+        }
+        if let Some(r) = self.centre_radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(Error::Invalid(
+                    "zoom: centre radius must be a positive number".into(),
+                ));
+            }
+        }
+        if !(self.min_layer_fraction.is_finite() && (0.0..1.0).contains(&self.min_layer_fraction)) {
+            return Err(Error::Invalid(
+                "zoom: min layer fraction must be in [0, 1)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn centre_or_default(&self, width: u32, height: u32) -> [f32; 2] {
+        self.centre
+            .unwrap_or([width as f32 / 2.0, height as f32 / 2.0])
+    }
+}
+
+/// A close-up and what went into it.
+#[derive(Clone, Debug)]
+pub struct ZoomOutput {
+    /// The close-up.
+    pub image: Image,
+    /// The view at t magnified in 2-D by s about the centre (the paper's baseline).
+    pub simple: Image,
+    /// 50 % blend of `simple` and `image` (the paper's Fig. 5c).
+    pub overlay: Image,
+    /// The view at t the close-up starts from.
+    pub view: Image,
+    /// Foreground of A (every parallax layer nearer than the farthest, after the closing), in
+    /// A's pixel grid.
+    pub mask: Mask,
+    /// Whether some pixel's magnification was clamped because the dolly would reach or pass its
+    /// surface.
+    pub clamped: bool,
+    /// Source pixels (of A and B together) clamped at the maximum magnification.
+    pub clamped_pixels: u64,
+    pub centre: [f32; 2],
+    /// Unit baseline direction found from the flow.
+    pub direction: [f32; 2],
+    /// Parallax (px, along the direction) of the surface under the centre; 0 when the flow
+    /// shows no parallax at all, in which case every pixel gets nearness 1 (simple
+    /// magnification).
+    pub parallax_centre: f32,
+    /// Parallax thresholds between the depth layers.
+    pub thresholds: Vec<f32>,
+}
+
+/// The pipelines of the close-up passes, created once per renderer.
+pub struct ZoomPasses {
+    direction: wgpu::ComputePipeline,
+    parallax: wgpu::ComputePipeline,
+    layers: wgpu::ComputePipeline,
+    closing: wgpu::ComputePipeline,
+    smooth_rows: wgpu::ComputePipeline,
+    smooth_columns: wgpu::ComputePipeline,
+    magnification: wgpu::ComputePipeline,
+    simple_overlay: wgpu::ComputePipeline,
+}
+
+impl PassSet for ZoomPasses {
+    fn create(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
+        Ok(Self {
+            direction: gpu.compute_pipeline("zoom_flow_direction", "main")?,
+            parallax: gpu.compute_pipeline("zoom_parallax", "main")?,
+            layers: gpu.compute_pipeline("zoom_layers", "main")?,
+            closing: gpu.compute_pipeline("zoom_layer_closing", "main")?,
+            smooth_rows: gpu.compute_pipeline("zoom_smooth_rows", "main")?,
+            smooth_columns: gpu.compute_pipeline("zoom_smooth_columns", "main")?,
+            magnification: gpu.compute_pipeline("zoom_magnification", "main")?,
+            simple_overlay: gpu.compute_pipeline("zoom_simple_overlay", "main")?,
+        })
+    }
+}
+
+fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    bind: &wgpu::BindGroup,
+    size: (u32, u32, u32),
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind, &[]);
+    pass.dispatch_workgroups(groups(size.0, 8), groups(size.1, 8), size.2);
+}
+
+fn encoder(gpu: &Gpu, label: &str) -> wgpu::CommandEncoder {
+    gpu.device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) })
+}
+
+/// The baseline direction from the angle histogram: the peak of three neighbouring bins,
+/// refined by their counts. `None` when no pixel moved enough to vote.
+pub fn direction_from_histogram(counts: &[u32]) -> Option<[f32; 2]> {
+    let k = counts.len();
+    let at = |i: isize| counts[i.rem_euclid(k as isize) as usize] as f64;
+    let (best, mass) = (0..k as isize)
+        .map(|i| (i, at(i - 1) + at(i) + at(i + 1)))
+        .fold((0, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+    if mass <= 0.0 {
+        return None;
+    }
+    let offset = (at(best + 1) - at(best - 1)) / mass;
+    let turn = (best as f64 + 0.5 + offset) / k as f64;
+    let angle = turn * std::f64::consts::TAU - std::f64::consts::PI;
+    Some([angle.cos() as f32, angle.sin() as f32])
+}
+
+/// The value below which half the histogram's mass lies, interpolated within its bin; `None`
+/// for an empty histogram.
+pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
+    let total: u64 = counts.iter().map(|&c| c as u64).sum();
+    if total == 0 {
+        return None;
+    }
+    let half = total as f64 / 2.0;
+    let width = (hi - lo) as f64 / counts.len() as f64;
+    let mut below = 0.0;
+    for (b, &c) in counts.iter().enumerate() {
+        let c = c as f64;
+        if below + c >= half && c > 0.0 {
+            let frac = (half - below) / c;
+            return Some((lo as f64 + (b as f64 + frac) * width) as f32);
+        }
+        below += c;
+    }
+    Some(hi)
+}
+
+/// Thresholds between depth layers from the parallax histogram: the deepest point between each
+/// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
+/// `min_fraction` of the pixels and the valley is below half of the lower peak. At most
+/// [`MAX_THRESHOLDS`] (the deepest valleys), ascending.
+pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
+    let k = counts.len();
+    let total: f64 = counts.iter().map(|&c| c as f64).sum();
+    if k < 3 || total <= 0.0 {
+        return Vec::new();
+    }
+    let bin_px = (hi - lo) as f64 / k as f64;
+    // A quarter pixel of blur: parallax layers closer than that are one layer to the flow.
+    let sigma = (0.25 / bin_px).max(2.0);
+    let reach = (3.0 * sigma).ceil() as isize;
+    let kernel: Vec<f64> = (-reach..=reach)
+        .map(|d| (-(d as f64).powi(2) / (2.0 * sigma * sigma)).exp())
+        .collect();
+    let ksum: f64 = kernel.iter().sum();
+    let smooth: Vec<f64> = (0..k as isize)
+        .map(|i| {
+            let mut s = 0.0;
+            for (j, wt) in kernel.iter().enumerate() {
+                let b = i + j as isize - reach;
+                if (0..k as isize).contains(&b) {
+                    s += wt * counts[b as usize] as f64;
+                }
+            }
+            s / ksum
+        })
+        .collect();
+    let mass_near = |i: usize| -> f64 {
+        let a = i.saturating_sub(reach as usize);
+        let b = (i + reach as usize + 1).min(k);
+        counts[a..b].iter().map(|&c| c as f64).sum()
+    };
+    let peaks: Vec<usize> = (0..k)
+        .filter(|&i| {
+            let left = if i == 0 { -1.0 } else { smooth[i - 1] };
+            let right = if i + 1 == k { -1.0 } else { smooth[i + 1] };
+            smooth[i] > 0.0
+                && smooth[i] >= left
+                && smooth[i] > right
+                && mass_near(i) >= min_fraction as f64 * total
+        })
+        .collect();
+    let mut valleys: Vec<(f64, usize)> = Vec::new();
+    for pair in peaks.windows(2) {
+        let (p, q) = (pair[0], pair[1]);
+        let (v, depth) = (p..=q)
+            .map(|i| (i, smooth[i]))
+            .fold((p, f64::MAX), |acc, x| if x.1 < acc.1 { x } else { acc });
+        let lower = smooth[p].min(smooth[q]);
+        if depth < 0.5 * lower {
+            valleys.push((depth / lower, v));
+        }
+    }
+    valleys.sort_by(|a, b| a.0.total_cmp(&b.0));
+    valleys.truncate(MAX_THRESHOLDS);
+    let mut out: Vec<f32> = valleys
+        .iter()
+        .map(|&(_, v)| (lo as f64 + (v as f64 + 0.5) * bin_px) as f32)
+        .collect();
+    out.sort_by(f32::total_cmp);
+    out
+}
+
+fn check_zoom_input(
+    a: &Image,
+    b: &Image,
+    flow_ab: &FlowField,
+    flow_ba: &FlowField,
+    conf_ab: Option<&[f32]>,
+    conf_ba: Option<&[f32]>,
+) -> Result<()> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::Invalid(format!(
+            "images differ in size: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    let n = a.width as usize * a.height as usize;
+    if n == 0 {
+        return Err(Error::Invalid("image has no pixels".into()));
+    }
+    if a.pixels.len() != n || b.pixels.len() != n {
+        return Err(Error::Invalid(
+            "image pixel count does not match its size".into(),
+        ));
+    }
+    for (name, f) in [("A→B", flow_ab), ("B→A", flow_ba)] {
+        if (f.width, f.height) != (a.width, a.height) || f.vectors.len() != n {
+            return Err(Error::Invalid(format!(
+                "flow {name} is {}x{} but the images are {}x{}",
+                f.width, f.height, a.width, a.height
+            )));
+        }
+        if f.vectors.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid(format!("flow {name} holds NaN or Inf")));
+        }
+    }
+    for (name, c) in [("A→B", conf_ab), ("B→A", conf_ba)] {
+        if c.is_some_and(|c| c.len() != n) {
+            return Err(Error::Invalid(format!(
+                "confidence {name} does not have one value per pixel"
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn to_images(data: Vec<[f32; 4]>, w: u32, h: u32) -> Vec<Image> {
+    data.chunks_exact(w as usize * h as usize)
+        .map(|px| Image {
+            width: w,
+            height: h,
+            pixels: px.to_vec(),
+        })
+        .collect()
+}
+
+impl Renderer {
+    /// Flow both ways ([`Renderer::flow`]) then [`Renderer::zoom_from_flow`] with the flow's
+    /// forward–backward confidences.
+    pub fn zoom(
+        &self,
+        a: &Image,
+        b: &Image,
+        params: &ZoomParams,
+        flow_params: &FlowParams,
+        view_params: &ViewParams,
+    ) -> Result<ZoomOutput> {
+        params.validate(a.width, a.height)?;
+        flow_params.validate()?;
+        view_params.validate()?;
+        let flow = self.flow(a, b, flow_params)?;
+        self.zoom_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            params,
+            view_params,
+        )
+    }
+
+    /// The close-up from two images and their flows both ways (confidence 1 where none is
+    /// given, e.g. for ground-truth flow).
+    #[allow(clippy::too_many_arguments)]
+    pub fn zoom_from_flow(
+        &self,
+        a: &Image,
+        b: &Image,
+        flow_ab: &FlowField,
+        flow_ba: &FlowField,
+        conf_ab: Option<&[f32]>,
+        conf_ba: Option<&[f32]>,
+        params: &ZoomParams,
+        view_params: &ViewParams,
+    ) -> Result<ZoomOutput> {
+        check_zoom_input(a, b, flow_ab, flow_ba, conf_ab, conf_ba)?;
+        let (w, h) = (a.width, a.height);
+        params.validate(w, h)?;
+        view_params.validate()?;
+        let gpu = self.gpu();
+        gpu.check_size(w, h, crate::views::ACCUM_STRIDE as u64 * 4)?;
+        let zp = self.pass_set::<ZoomPasses>()?;
+        let vp = self.pass_set::<ViewPasses>()?;
+        let n = w as usize * h as usize;
+        let n64 = n as u64;
+        let short = w.min(h);
+        let centre = params.centre_or_default(w, h);
+
+        let ones = vec![1.0f32; n];
+        let image_a = gpu.storage_buffer_init("zoom image A", &a.pixels);
+        let image_b = gpu.storage_buffer_init("zoom image B", &b.pixels);
+        let fab = gpu.storage_buffer_init("zoom flow A→B", &flow_ab.vectors);
+        let fba = gpu.storage_buffer_init("zoom flow B→A", &flow_ba.vectors);
+        let cab = gpu.storage_buffer_init("zoom confidence A→B", conf_ab.unwrap_or(&ones));
+        let cba = gpu.storage_buffer_init("zoom confidence B→A", conf_ba.unwrap_or(&ones));
+
+        let mut base = ZoomPassParams {
+            width: w,
+            height: h,
+            bins: PARALLAX_BINS,
+            scale_a: params.t,
+            scale_b: 1.0 - params.t,
+            cx: centre[0],
+            cy: centre[1],
+            zoom: params.s,
+            m_max: params.max_magnification.max(params.s),
+            m_min: (1.0 / params.max_magnification).min(params.s),
+            ..Default::default()
+        };
+
+        // 1. Baseline direction and the largest |F|.
+        let dir_hist = gpu.storage_buffer("zoom direction histogram", (DIR_BINS as u64 + 1) * 4);
+        let u = gpu.uniform_buffer("zoom_flow_direction params", &base);
+        let bind = gpu.bind_buffers(
+            "zoom_flow_direction",
+            &zp.direction,
+            &[&u, &fab, &fba, &dir_hist],
+        );
+        let mut enc = encoder(gpu, "zoom direction");
+        dispatch(
+            &mut enc,
+            "zoom_flow_direction",
+            &zp.direction,
+            &bind,
+            (w, h, 2),
+        );
+        gpu.queue.submit([enc.finish()]);
+        let hist: Vec<u32> = gpu.read_buffer(&dir_hist)?;
+        let max_flow = f32::from_bits(hist[DIR_BINS]);
+        let moving = max_flow.is_finite() && max_flow >= DIR_MIN_FLOW;
+        // The scenes' and the usual camera's baseline is x: A→B flow points left for a camera
+        // moving right. Used only when nothing moves.
+        let direction = direction_from_histogram(&hist[..DIR_BINS]).unwrap_or([-1.0, 0.0]);
+        let range = if moving { max_flow } else { 1.0 };
+        base.dir_x = direction[0];
+        base.dir_y = direction[1];
+        base.hist_lo = -range;
+        base.hist_hi = range;
+
+        // 2. Parallax along the direction and its histogram.
+        let parallax = gpu.storage_buffer("zoom parallax", 2 * n64 * 4);
+        let par_hist = gpu.storage_buffer("zoom parallax histogram", PARALLAX_BINS as u64 * 4);
+        let u = gpu.uniform_buffer("zoom_parallax params", &base);
+        let bind = gpu.bind_buffers(
+            "zoom_parallax",
+            &zp.parallax,
+            &[&u, &fab, &fba, &parallax, &par_hist],
+        );
+        let mut enc = encoder(gpu, "zoom parallax");
+        dispatch(&mut enc, "zoom_parallax", &zp.parallax, &bind, (w, h, 2));
+        gpu.queue.submit([enc.finish()]);
+        let counts: Vec<u32> = gpu.read_buffer(&par_hist)?;
+        let thresholds = if moving {
+            layer_thresholds(&counts, -range, range, params.min_layer_fraction)
+        } else {
+            Vec::new()
+        };
+        base.thresholds_len = thresholds.len() as u32;
+        for (k, &v) in thresholds.iter().enumerate() {
+            base.thresholds[k / 4][k % 4] = v;
+        }
+
+        // 3. Layers, their closing, the smoothing within them, the parallax around c.
+        let closing_radius = params.closing_radius.unwrap_or((short / 80).max(1));
+        let smooth_radius = params.smooth_radius.unwrap_or((short / 60).max(2));
+        base.centre_radius = params
+            .centre_radius
+            .unwrap_or((short as f32 / 64.0).max(2.0));
+        let labels_raw = gpu.storage_buffer("zoom labels", 2 * n64 * 4);
+        let labels_tmp = gpu.storage_buffer("zoom labels closing", 2 * n64 * 4);
+        let labels_closed = gpu.storage_buffer("zoom labels closed", 2 * n64 * 4);
+        let partial = gpu.storage_buffer("zoom smoothing rows", 2 * n64 * 8);
+        let smoothed = gpu.storage_buffer("zoom smoothed parallax", 2 * n64 * 4);
+        let centre_hist = gpu.storage_buffer("zoom centre histogram", PARALLAX_BINS as u64 * 4);
+        let mut enc = encoder(gpu, "zoom layers");
+        let u = gpu.uniform_buffer("zoom_layers params", &base);
+        let bind = gpu.bind_buffers("zoom_layers", &zp.layers, &[&u, &parallax, &labels_raw]);
+        dispatch(&mut enc, "zoom_layers", &zp.layers, &bind, (w, h, 2));
+        if closing_radius > 0 && !thresholds.is_empty() {
+            let steps: [(u32, &wgpu::Buffer, &wgpu::Buffer); 4] = [
+                (0, &labels_raw, &labels_tmp),
+                (1, &labels_tmp, &labels_closed),
+                (2, &labels_closed, &labels_tmp),
+                (3, &labels_tmp, &labels_closed),
+            ];
+            for (op, src, dst) in steps {
+                let u = gpu.uniform_buffer(
+                    "zoom_layer_closing params",
+                    &ZoomPassParams {
+                        op,
+                        radius: closing_radius,
+                        ..base
+                    },
+                );
+                let bind = gpu.bind_buffers("zoom_layer_closing", &zp.closing, &[&u, src, dst]);
+                dispatch(
+                    &mut enc,
+                    "zoom_layer_closing",
+                    &zp.closing,
+                    &bind,
+                    (w, h, 2),
+                );
+            }
+        } else {
+            enc.copy_buffer_to_buffer(&labels_raw, 0, &labels_closed, 0, 2 * n64 * 4);
+        }
+        let smooth = ZoomPassParams {
+            radius: smooth_radius,
+            ..base
+        };
+        let u = gpu.uniform_buffer("zoom smoothing params", &smooth);
+        let bind = gpu.bind_buffers(
+            "zoom_smooth_rows",
+            &zp.smooth_rows,
+            &[
+                &u,
+                &parallax,
+                &labels_raw,
+                &labels_closed,
+                &cab,
+                &cba,
+                &partial,
+            ],
+        );
+        dispatch(
+            &mut enc,
+            "zoom_smooth_rows",
+            &zp.smooth_rows,
+            &bind,
+            (w, h, 2),
+        );
+        let bind = gpu.bind_buffers(
+            "zoom_smooth_columns",
+            &zp.smooth_columns,
+            &[
+                &u,
+                &parallax,
+                &labels_closed,
+                &partial,
+                &fab,
+                &fba,
+                &smoothed,
+                &centre_hist,
+            ],
+        );
+        dispatch(
+            &mut enc,
+            "zoom_smooth_columns",
+            &zp.smooth_columns,
+            &bind,
+            (w, h, 2),
+        );
+        gpu.queue.submit([enc.finish()]);
+        let centre_counts: Vec<u32> = gpu.read_buffer(&centre_hist)?;
+        let parallax_centre = if moving {
+            let median = histogram_median(&centre_counts, -range, range)
+                .or_else(|| histogram_median(&counts, -range, range))
+                .unwrap_or(range);
+            // A centre on a surface at (near) infinity: everything nearer is clamped, which the
+            // output reports; the floor only keeps the division finite.
+            median.max((0.01 * max_flow).max(0.05))
+        } else {
+            // No parallax anywhere: nothing says one surface is nearer than another.
+            0.0
+        };
+        base.parallax_c = parallax_centre;
+
+        // 4. Magnification and targets, the view at t, the close-up, the baseline and overlay.
+        let targets = gpu.storage_buffer("zoom targets", 2 * n64 * 16);
+        let mask = gpu.storage_buffer("zoom mask", n64 * 4);
+        let stats = gpu.storage_buffer("zoom clamp counts", 16);
+        let bytes = n64 * 16;
+        let out = gpu.storage_buffer("zoom outputs", 4 * bytes);
+        let mut enc = encoder(gpu, "zoom");
+        let u = gpu.uniform_buffer("zoom_magnification params", &base);
+        let bind = gpu.bind_buffers(
+            "zoom_magnification",
+            &zp.magnification,
+            &[
+                &u,
+                &smoothed,
+                &fab,
+                &fba,
+                &labels_closed,
+                &targets,
+                &mask,
+                &stats,
+            ],
+        );
+        dispatch(
+            &mut enc,
+            "zoom_magnification",
+            &zp.magnification,
+            &bind,
+            (w, h, 2),
+        );
+        let inputs = ViewInputs {
+            image_a: &image_a,
+            image_b: &image_b,
+            flow_ab: &fab,
+            flow_ba: &fba,
+            conf_ab: &cab,
+            conf_ba: &cba,
+            width: w,
+            height: h,
+        };
+        let view = gpu.storage_buffer("zoom view at t", bytes);
+        let closeup = gpu.storage_buffer("zoom close-up", bytes);
+        let simple = gpu.storage_buffer("zoom simple", bytes);
+        let overlay = gpu.storage_buffer("zoom overlay", bytes);
+        vp.record(gpu, &mut enc, &inputs, &[params.t], view_params, &[&view])?;
+        vp.record_to_targets(
+            gpu,
+            &mut enc,
+            &inputs,
+            params.t,
+            view_params,
+            &targets,
+            &closeup,
+        )?;
+        let bind = gpu.bind_buffers(
+            "zoom_simple_overlay",
+            &zp.simple_overlay,
+            &[&u, &view, &closeup, &simple, &overlay],
+        );
+        dispatch(
+            &mut enc,
+            "zoom_simple_overlay",
+            &zp.simple_overlay,
+            &bind,
+            (w, h, 1),
+        );
+        for (k, buf) in [&closeup, &simple, &overlay, &view].into_iter().enumerate() {
+            enc.copy_buffer_to_buffer(buf, 0, &out, k as u64 * bytes, bytes);
+        }
+        gpu.queue.submit([enc.finish()]);
+        let images = to_images(gpu.read_buffer(&out)?, w, h);
+        let mask_values: Vec<f32> = gpu.read_buffer(&mask)?;
+        let clamp_counts: Vec<u32> = gpu.read_buffer(&stats)?;
+        let [image, simple, overlay, view]: [Image; 4] = images
+            .try_into()
+            .map_err(|_| Error::Invalid("zoom readback has the wrong size".into()))?;
+        Ok(ZoomOutput {
+            image,
+            simple,
+            overlay,
+            view,
+            mask: Mask {
+                width: w,
+                height: h,
+                values: mask_values[..n].iter().map(|&v| v > 0.5).collect(),
+            },
+            clamped: clamp_counts[0] > 0,
+            clamped_pixels: clamp_counts[0] as u64,
+            centre,
+            direction,
+            parallax_centre,
+            thresholds,
+        })
+    }
+}
+
+fn zoom_row(method: &str, z: &crate::scene::ZoomMeta, img: &Image, truth: &Image) -> EvalRow {
+    let mut row = EvalRow::new("zoom", method);
+    row.t = Some(z.t);
+    row.s = Some(z.s);
+    row.cx = Some(z.cx);
+    row.cy = Some(z.cy);
+    row.psnr = Some(crate::eval::psnr(img, truth, None));
+    row.ssim = Some(crate::eval::ssim(img, truth));
+    row
+}
+
+/// The close-up rows of `closeup eval`: per zoom of the scene, PSNR/SSIM against the dolly
+/// ground truth of the close-up from estimated flow ("closeup zoom"; `estimated` when the caller
+/// already has the flow of the scene's A and B, else computed here) and from the exact flow
+/// ("closeup zoom (true flow)", the ceiling of the model).
+pub fn zoom_rows(
+    renderer: &Renderer,
+    data: &SceneData,
+    estimated: Option<&FlowOutput>,
+    flow_params: &FlowParams,
+    view_params: &ViewParams,
+) -> Result<Vec<EvalRow>> {
+    let (a, b) = (data.view_a(), data.view_b());
+    let owned;
+    let flow = match estimated {
+        Some(f) => f,
+        None => {
+            owned = renderer.flow(a, b, flow_params)?;
+            &owned
+        }
+    };
+    let mut rows = Vec::new();
+    for (z, truth) in data.meta.zooms.iter().zip(&data.zooms) {
+        let params = ZoomParams {
+            s: z.s as f32,
+            centre: Some([z.cx as f32, z.cy as f32]),
+            t: z.t as f32,
+            ..Default::default()
+        };
+        let started = Instant::now();
+        let est = renderer.zoom_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            &params,
+            view_params,
+        )?;
+        let mut row = zoom_row("closeup zoom", z, &est.image, truth);
+        row.seconds = Some(started.elapsed().as_secs_f64());
+        rows.push(row);
+        let started = Instant::now();
+        let gt = renderer.zoom_from_flow(
+            a,
+            b,
+            &data.flow_01,
+            &data.flow_10,
+            None,
+            None,
+            &params,
+            view_params,
+        )?;
+        let mut row = zoom_row("closeup zoom (true flow)", z, &gt.image, truth);
+        row.seconds = Some(started.elapsed().as_secs_f64());
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn direction_peak() {
+        let mut counts = vec![0u32; DIR_BINS];
+        // Angle π (pointing left) sits at the top of the range; bin 0 and the last bin meet.
+        counts[0] = 10;
+        counts[DIR_BINS - 1] = 10;
+        counts[60] = 3;
+        let d = direction_from_histogram(&counts).unwrap();
+        assert!((d[0] + 1.0).abs() < 1e-3 && d[1].abs() < 0.03, "{d:?}");
+        assert!(direction_from_histogram(&vec![0; DIR_BINS]).is_none());
+    }
+
+    #[test]
+    fn median_and_thresholds() {
+        let mut counts = vec![0u32; 400];
+        for c in &mut counts[100..110] {
+            *c = 50;
+        }
+        for c in &mut counts[300..305] {
+            *c = 40;
+        }
+        let m = histogram_median(&counts, 0.0, 40.0).unwrap();
+        assert!((10.0..11.1).contains(&m), "{m}");
+        let t = layer_thresholds(&counts, 0.0, 40.0, 0.01);
+        assert_eq!(t.len(), 1, "{t:?}");
+        assert!(t[0] > 11.0 && t[0] < 30.0, "{t:?}");
+        assert!(histogram_median(&[0, 0], 0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn bad_parameters() {
+        assert!(
+            check_zoom(0.0).is_err() && check_zoom(8.5).is_err() && check_zoom(f32::NAN).is_err()
+        );
+        assert!(check_zoom(8.0).is_ok() && check_zoom(0.5).is_ok());
+        assert!(check_centre([-1.0, 3.0], 10, 10).is_err());
+        assert!(check_centre([10.0, 10.0], 10, 10).is_ok());
+    }
+}

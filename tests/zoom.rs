@@ -1,0 +1,253 @@
+//! Close-ups: s = 1 reproduces the view, the close-up beats simple magnification against the
+//! dolly ground truth with exact flow, clamping stays finite, a golden image, and the `zoom`
+//! command's bad inputs.
+
+mod common;
+
+use closeup::eval::{psnr, simple_magnify};
+use closeup::flow::FlowParams;
+use closeup::scene::{render_scene, RenderedScene};
+use closeup::views::ViewParams;
+use closeup::zoom::{ZoomOutput, ZoomParams};
+use closeup::Image;
+
+const W: u32 = 160;
+const H: u32 = 120;
+
+fn scene(name: &str) -> RenderedScene {
+    render_scene(name, W, H).expect("render scene")
+}
+
+fn gt_zoom(s: &RenderedScene, params: &ZoomParams) -> ZoomOutput {
+    common::renderer()
+        .zoom_from_flow(
+            &s.views[0],
+            &s.views[4],
+            &s.flow_01,
+            &s.flow_10,
+            None,
+            None,
+            params,
+            &ViewParams::default(),
+        )
+        .expect("close-up from ground-truth flow")
+}
+
+fn all_finite(img: &Image) -> bool {
+    img.pixels.iter().flatten().all(|v| v.is_finite())
+}
+
+#[test]
+fn zoom_one_reproduces_the_view() {
+    let s = scene("layers");
+    let r = common::renderer();
+    for t in [0.5f32, 0.25] {
+        let params = ZoomParams {
+            s: 1.0,
+            t,
+            centre: Some([40.0, 90.0]),
+            ..Default::default()
+        };
+        let out = gt_zoom(&s, &params);
+        let view = r
+            .views_from_flow(
+                &s.views[0],
+                &s.views[4],
+                &s.flow_01,
+                &s.flow_10,
+                None,
+                None,
+                &[t],
+                &ViewParams::default(),
+            )
+            .unwrap()
+            .remove(0);
+        assert!(!out.clamped);
+        // The unmagnified targets are the view's own splat positions, so this is exact.
+        assert_eq!(out.image.pixels, view.pixels, "t = {t}");
+        assert_eq!(out.view.pixels, view.pixels, "t = {t}");
+        assert_eq!(out.simple.pixels, view.pixels, "t = {t}");
+    }
+    // And through the estimated flow, against `interpolate`.
+    let (a, b) = (&s.views[0], &s.views[4]);
+    let params = ZoomParams {
+        s: 1.0,
+        ..Default::default()
+    };
+    let fp = FlowParams::default();
+    let out = r.zoom(a, b, &params, &fp, &ViewParams::default()).unwrap();
+    let view = r
+        .interpolate(a, b, &[0.5], &fp, &ViewParams::default())
+        .unwrap()
+        .remove(0);
+    let p = psnr(&out.image, &view, None);
+    assert!(p >= 50.0, "PSNR {p} dB against interpolate");
+}
+
+#[test]
+fn ground_truth_flow_beats_simple_magnification() {
+    let mut gains = Vec::new();
+    for name in ["layers", "floor"] {
+        let s = scene(name);
+        for (z, truth) in s.meta.zooms.iter().zip(&s.zooms) {
+            let params = ZoomParams {
+                s: z.s as f32,
+                centre: Some([z.cx as f32, z.cy as f32]),
+                t: z.t as f32,
+                ..Default::default()
+            };
+            let out = gt_zoom(&s, &params);
+            let mid = s.view(z.t).unwrap();
+            let simple = simple_magnify(mid, z.s as f32, z.cx as f32, z.cy as f32);
+            let gain = psnr(&out.image, truth, None) - psnr(&simple, truth, None);
+            eprintln!("{name} s={} c=({},{}): +{gain:.2} dB", z.s, z.cx, z.cy);
+            gains.push(gain);
+        }
+    }
+    let mean = gains.iter().sum::<f64>() / gains.len() as f64;
+    eprintln!("mean gain {mean:.2} dB over {} zooms", gains.len());
+    assert!(mean >= MIN_MEAN_GAIN_DB, "mean gain {mean:.2} dB");
+}
+
+/// Measured 9.86 dB mean over these 11 zooms at 160×120; a regression guard set below it.
+const MIN_MEAN_GAIN_DB: f64 = 6.0;
+
+#[test]
+fn clamping_stays_finite_and_is_reported() {
+    let s = scene("layers");
+    // The centre on the far wall with the largest zoom: the dolly would pass the near layers.
+    let far = (0..W * H)
+        .min_by(|&i, &j| {
+            let d = |k: u32| -(s.depth_0[k as usize]);
+            d(i).total_cmp(&d(j))
+        })
+        .unwrap();
+    let (fx, fy) = (far % W, far / W);
+    let params = ZoomParams {
+        s: 8.0,
+        centre: Some([fx as f32 + 0.5, fy as f32 + 0.5]),
+        max_magnification: 8.0,
+        ..Default::default()
+    };
+    let out = gt_zoom(&s, &params);
+    assert!(
+        out.clamped && out.clamped_pixels > 0,
+        "{:?}",
+        out.clamped_pixels
+    );
+    for img in [&out.image, &out.simple, &out.overlay] {
+        assert!(all_finite(img));
+    }
+    // Zoom out and a flat pair (no parallax at all) stay finite too.
+    let out = gt_zoom(
+        &s,
+        &ZoomParams {
+            s: 0.25,
+            ..Default::default()
+        },
+    );
+    assert!(all_finite(&out.image));
+    let flat = Image::filled(W, H, [0.3, 0.5, 0.7, 1.0]);
+    let zero = closeup::FlowField::zeros(W, H);
+    let out = common::renderer()
+        .zoom_from_flow(
+            &flat,
+            &flat,
+            &zero,
+            &zero,
+            None,
+            None,
+            &ZoomParams::default(),
+            &ViewParams::default(),
+        )
+        .unwrap();
+    assert!(all_finite(&out.image) && !out.clamped);
+    assert_eq!(out.parallax_centre, 0.0);
+}
+
+#[test]
+fn golden_layers_closeup() {
+    let s = scene("layers");
+    let z = &s.meta.zooms[1];
+    let params = ZoomParams {
+        s: z.s as f32,
+        centre: Some([z.cx as f32, z.cy as f32]),
+        t: z.t as f32,
+        ..Default::default()
+    };
+    let out = gt_zoom(&s, &params);
+    common::golden::check(&format!("zoom_layers_{W}x{H}_{}", z.s), &out.image, 1);
+}
+
+fn cli(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_closeup"))
+        .args(args)
+        .output()
+        .expect("run closeup")
+}
+
+#[test]
+fn zoom_rejects_bad_input() {
+    let dir = std::env::temp_dir().join(format!("closeup-zoom-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = dir.join("a.png");
+    let b = dir.join("b.png");
+    closeup::io::write_png(&a, &Image::filled(32, 24, [0.2, 0.4, 0.6, 1.0])).unwrap();
+    closeup::io::write_png(&b, &Image::filled(32, 24, [0.2, 0.4, 0.6, 1.0])).unwrap();
+    let out = dir.join("out.png").to_string_lossy().into_owned();
+    let simple = dir.join("out_simple.png").to_string_lossy().into_owned();
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let cases: [&[&str]; 7] = [
+        &["zoom", a, b, "--zoom", "0", "-o", &out],
+        &["zoom", a, b, "--zoom", "-2", "-o", &out],
+        &["zoom", a, b, "--zoom", "8.5", "-o", &out],
+        &["zoom", a, b, "--zoom", "nan", "-o", &out],
+        &[
+            "zoom", a, b, "--zoom", "2", "--center", "40,10", "-o", &out, "--simple", &simple,
+        ],
+        &["zoom", a, b, "--zoom", "2", "--center", "-1,10", "-o", &out],
+        &["zoom", a, b, "--zoom", "2", "--center", "x", "-o", &out],
+    ];
+    for args in cases {
+        let r = cli(args);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+    }
+    let written: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("out"))
+        .collect();
+    assert!(written.is_empty(), "wrote {written:?}");
+    // And a good run writes every output.
+    let overlay = dir.join("out_fig5.png").to_string_lossy().into_owned();
+    let mask = dir.join("out_mask.png").to_string_lossy().into_owned();
+    let r = cli(&[
+        "zoom",
+        a,
+        b,
+        "--zoom",
+        "2",
+        "--center",
+        "10,12",
+        "-o",
+        &out,
+        "--simple",
+        &simple,
+        "--overlay",
+        &overlay,
+        "--mask",
+        &mask,
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    for p in [&out, &simple, &overlay, &mask] {
+        assert!(std::path::Path::new(p).exists(), "{p}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
