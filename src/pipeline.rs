@@ -143,9 +143,7 @@ impl Renderer {
 }
 
 impl Renderer {
-    /// The paper's Fig. 5 pipeline end to end: the close-up of the view at `params.t`. With
-    /// registration the close-up is computed in A's image plane (the centre mapped there) and
-    /// framed back as the camera at t, like the views.
+    /// The paper's Fig. 5 pipeline end to end: the close-up of the view at `params.t`.
     pub fn synthesize_closeup(
         &self,
         a: &Image,
@@ -160,12 +158,25 @@ impl Renderer {
         for w in &pair.warnings {
             log::warn!("{w}");
         }
+        self.closeup_of_pair(&pair, params, options)
+    }
+
+    /// The close-up of a prepared pair. With registration it is computed in A's image plane
+    /// (the centre mapped there) and framed back as the camera at t, like the views.
+    pub fn closeup_of_pair(
+        &self,
+        pair: &PreparedPair,
+        params: &crate::zoom::ZoomParams,
+        options: &PipelineOptions,
+    ) -> Result<crate::zoom::ZoomOutput> {
+        let (w, h) = (pair.render_a.width, pair.render_a.height);
+        params.validate(w, h)?;
         let frame = pair
             .homography
-            .map(|h| homography_at(&h, params.t as f64, a.width, a.height));
+            .map(|m| homography_at(&m, params.t as f64, w, h));
         let mut in_a = params.clone();
         if let Some(m) = &frame {
-            let c = params.centre_or_default(a.width, a.height);
+            let c = params.centre_or_default(w, h);
             let p = *m * glam::DVec3::new(c[0] as f64, c[1] as f64, 1.0);
             in_a.centre = Some([(p.x / p.z) as f32, (p.y / p.z) as f32]);
         }
@@ -181,7 +192,6 @@ impl Renderer {
             &options.views,
         )?;
         if let Some(m) = &frame {
-            let (w, h) = (a.width, a.height);
             out.image = self.warp_homography(&out.image, m, w, h)?;
             out.simple = self.warp_homography(&out.simple, m, w, h)?;
             out.overlay = self.warp_homography(&out.overlay, m, w, h)?;

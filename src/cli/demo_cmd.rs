@@ -8,8 +8,9 @@ use clap::Args;
 use serde::Serialize;
 
 use closeup::eval::scene_eval::{baseline_rows, view_row, EvalReport, EvalRow, SceneData};
-use closeup::pipeline::PipelineOptions;
+use closeup::pipeline::{PipelineOptions, PreparedPair};
 use closeup::views::overlay_fig4;
+use closeup::zoom::{ZoomOutput, ZoomParams};
 use closeup::{Image, Renderer};
 
 use super::{CliResult, GlobalArgs};
@@ -70,15 +71,31 @@ impl Demo<'_> {
     }
 
     /// Fig. 4: three views and their tinted overlay.
-    fn fig4(&mut self, tag: &str, a: &Image, b: &Image) -> anyhow::Result<Vec<Image>> {
+    fn fig4(&mut self, tag: &str, pair: &PreparedPair) -> anyhow::Result<Vec<Image>> {
         let views = self
             .renderer
-            .synthesize_views(a, b, &FIG4_TS, &PipelineOptions::for_video())?;
+            .views_of_pair(pair, &FIG4_TS, &PipelineOptions::for_video())?;
         for (t, view) in FIG4_TS.iter().zip(&views) {
             self.write(&format!("fig4_{tag}_view_{t}.png"), view)?;
         }
         self.write(&format!("fig4_{tag}_overlay.png"), &overlay_fig4(&views)?)?;
         Ok(views)
+    }
+
+    /// Fig. 5: simple magnification, the close-up, and their 50 % overlay.
+    fn fig5(&mut self, tag: &str, pair: &PreparedPair, s: f32) -> anyhow::Result<ZoomOutput> {
+        let params = ZoomParams {
+            s,
+            t: 0.5,
+            ..Default::default()
+        };
+        let out = self
+            .renderer
+            .closeup_of_pair(pair, &params, &PipelineOptions::for_video())?;
+        self.write(&format!("fig5_{tag}_simple.png"), &out.simple)?;
+        self.write(&format!("fig5_{tag}_closeup.png"), &out.image)?;
+        self.write(&format!("fig5_{tag}_overlay.png"), &out.overlay)?;
+        Ok(out)
     }
 }
 
@@ -109,12 +126,38 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     demo.outputs.push(scene_dir.display().to_string());
     let data = SceneData::load(&scene_dir)?;
     let mut rows = baseline_rows(&data);
-    let views = demo.timed("Fig. 4 on 'layers' (3 views)", |d| {
-        d.fig4("layers", data.view_a(), data.view_b())
+    let pair = demo.timed("flow both ways on 'layers' (colour-corrected)", |d| {
+        Ok(d.renderer
+            .prepare_pair(data.view_a(), data.view_b(), &PipelineOptions::for_video())?)
     })?;
+    let views = demo.timed("Fig. 4 on 'layers' (3 views)", |d| d.fig4("layers", &pair))?;
     for (t, view) in FIG4_TS.iter().zip(&views) {
         if let Some(truth) = data.view_at(*t as f64) {
             rows.push(view_row("closeup", *t as f64, view, truth));
+        }
+    }
+    // Fig. 5 at the image centre, against the dolly ground truth of the same zoom.
+    const SCENE_ZOOM: f32 = 2.0;
+    let closeup = demo.timed("Fig. 5 on 'layers' (x2 close-up)", |d| {
+        d.fig5("layers", &pair, SCENE_ZOOM)
+    })?;
+    let centre = [data.meta.width / 2, data.meta.height / 2];
+    if let Some((z, truth)) = data
+        .meta
+        .zooms
+        .iter()
+        .zip(&data.zooms)
+        .find(|(z, _)| z.s as f32 == SCENE_ZOOM && [z.cx, z.cy] == centre)
+    {
+        for (method, image) in [("closeup zoom", &closeup.image), ("simple magnification", &closeup.simple)] {
+            let mut row = EvalRow::new("zoom", &format!("{method} (Fig. 5)"));
+            row.s = Some(z.s);
+            row.cx = Some(z.cx);
+            row.cy = Some(z.cy);
+            row.t = Some(z.t);
+            row.psnr = Some(closeup::eval::psnr(image, truth, None));
+            row.ssim = Some(closeup::eval::ssim(image, truth));
+            rows.push(row);
         }
     }
     let scene_report = EvalReport::new(&data, rows);
@@ -131,8 +174,15 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
         b.resized(rw, rh),
         truth.resized(rw, rh),
     );
-    let real_views = demo.timed(&format!("Fig. 4 on Big Buck Bunny {rw}x{rh}"), |d| {
-        d.fig4("bbb", &a, &b)
+    let real_pair = demo.timed(&format!("flow both ways on Big Buck Bunny {rw}x{rh}"), |d| {
+        Ok(d.renderer
+            .prepare_pair(&a, &b, &PipelineOptions::for_video())?)
+    })?;
+    let real_views = demo.timed("Fig. 4 on Big Buck Bunny (3 views)", |d| {
+        d.fig4("bbb", &real_pair)
+    })?;
+    demo.timed("Fig. 5 on Big Buck Bunny (x1.5 close-up)", |d| {
+        d.fig5("bbb", &real_pair, 1.5)
     })?;
     let mut real = vec![
         view_row("closeup", 0.5, &real_views[1], &truth),
