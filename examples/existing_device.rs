@@ -2,7 +2,8 @@
 //! application creates the device and queue, hands them to `Renderer::from_device`, and closeup
 //! records its passes on them.
 //!
-//! Run: `cargo run --release --example existing_device [IMAGE.png]`
+//! Run: `cargo run --release --example existing_device [A.png B.png OUT.png]`
+//! Without arguments it renders a small synthetic scene and synthesises its middle view.
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
@@ -12,8 +13,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
         power_preference: wgpu::PowerPreference::HighPerformance,
-        force_fallback_adapter: false,
-        compatible_surface: None,
+        ..Default::default()
     }))?;
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("application device"),
@@ -23,27 +23,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let renderer = closeup::Renderer::from_device(device, queue, adapter.get_info());
     println!("closeup renders on {}", renderer.gpu().info.name);
 
-    let image = match std::env::args().nth(1) {
-        Some(path) => closeup::io::read_image(&path)?,
-        None => {
-            // A synthetic gradient when no image is given, so the example runs anywhere.
-            let mut img = closeup::Image::filled(320, 240, [0.0, 0.0, 0.0, 1.0]);
-            for y in 0..240 {
-                for x in 0..320 {
-                    let v = ((x as f32 * 0.1).sin() * (y as f32 * 0.07).cos() + 1.0) / 2.0;
-                    img.set(x, y, [v, v, v, 1.0]);
-                }
-            }
-            img
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (a, b, truth, out) = match args.as_slice() {
+        [a, b, out] => (
+            closeup::io::read_image(a)?,
+            closeup::io::read_image(b)?,
+            None,
+            out.clone(),
+        ),
+        [] => {
+            let scene = closeup::scene::render_scene("layers", 320, 240)?;
+            let truth = scene.view(0.5).cloned();
+            let mut views = scene.views;
+            let b = views.pop().expect("views");
+            let a = views.swap_remove(0);
+            (a, b, truth, "existing_device_view_0.5.png".to_string())
         }
+        _ => return Err("usage: existing_device [A.png B.png OUT.png]".into()),
     };
-    let luma = image.luma();
-    let levels = renderer.gaussian_pyramid(&luma, image.width, image.height, 16, 8)?;
-    for (i, level) in levels.iter().enumerate() {
-        let mean = level.data.iter().map(|&v| v as f64).sum::<f64>() / level.data.len() as f64;
+    let options = closeup::pipeline::PipelineOptions::for_video();
+    let views = renderer.synthesize_views(&a, &b, &[0.5], &options)?;
+    closeup::io::write_png(&out, &views[0])?;
+    println!("wrote {out}");
+    if let Some(truth) = truth {
         println!(
-            "level {i}: {}x{}, mean luma {mean:.4}",
-            level.width, level.height
+            "PSNR against the true middle view: {:.2} dB",
+            closeup::eval::psnr(&views[0], &truth, None)
         );
     }
     Ok(())

@@ -97,8 +97,18 @@ impl Renderer {
     /// Views at every t of a prepared pair, framed as the camera at t (registration undone
     /// progressively, so t = 0 frames as A and t = 1 as B).
     pub fn views_of_pair(&self, pair: &PreparedPair, ts: &[f32], options: &PipelineOptions) -> Result<Vec<Image>> {
+        self.views_of_pair_timed(pair, ts, options).map(|(views, _)| views)
+    }
+
+    /// [`Renderer::views_of_pair`] with the GPU time of each view-synthesis stage.
+    pub fn views_of_pair_timed(
+        &self,
+        pair: &PreparedPair,
+        ts: &[f32],
+        options: &PipelineOptions,
+    ) -> Result<(Vec<Image>, Vec<crate::gpu::PassTiming>)> {
         let f = &pair.flow;
-        let views = self.views_from_flow(
+        let (views, timings) = self.views_from_flow_timed(
             &pair.render_a,
             &pair.render_b,
             &f.forward,
@@ -109,16 +119,17 @@ impl Renderer {
             &options.views,
         )?;
         let Some(h) = &pair.homography else {
-            return Ok(views);
+            return Ok((views, timings));
         };
-        views
+        let framed = views
             .into_iter()
             .zip(ts)
             .map(|(view, &t)| {
                 let m = homography_at(h, t as f64, view.width, view.height);
                 self.warp_homography(&view, &m, view.width, view.height)
             })
-            .collect()
+            .collect::<Result<Vec<_>>>()?;
+        Ok((framed, timings))
     }
 
     /// The paper's Fig. 4 pipeline end to end: views of A and B at every t.

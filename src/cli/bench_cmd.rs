@@ -84,8 +84,10 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
 
     let frame = |a: &Image, b: &Image| -> closeup::Result<(Vec<Image>, Vec<PassTiming>)> {
         let pair = renderer.prepare_pair(a, b, &options)?;
-        let views = renderer.views_of_pair(&pair, &ts, &options)?;
-        Ok((views, pair.flow.timings))
+        let (views, view_timings) = renderer.views_of_pair_timed(&pair, &ts, &options)?;
+        let mut timings = pair.flow.timings;
+        timings.extend(view_timings);
+        Ok((views, timings))
     };
     for _ in 0..args.warmup {
         frame(&a, &b)?;

@@ -132,3 +132,15 @@ impl Timer {
         out
     }
 }
+
+/// Begins a compute pass named `name`, timed when a timer is given.
+pub fn timed_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    name: &str,
+    timer: Option<&mut Timer>,
+) -> wgpu::ComputePass<'e> {
+    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(name),
+        timestamp_writes: timer.and_then(|t| t.pass_writes(name)),
+    })
+}

@@ -18,7 +18,8 @@ use std::sync::{Arc, Mutex};
 
 use crate::error::{Error, Result};
 use crate::flow::FlowParams;
-use crate::gpu::{groups, Gpu, GpuError};
+use crate::gpu::timing::timed_pass;
+use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
 use crate::gpu_data::{HoleLevelParams, ViewPassParams};
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image};
@@ -198,6 +199,8 @@ pub struct ViewPasses {
     /// Bound in place of the targets buffer when splatting by the scaled flow (never read).
     no_targets: wgpu::Buffer,
     pool: Mutex<Vec<PoolEntry>>,
+    /// Timestamps of `views_from_flow`, reused from call to call.
+    timer: Mutex<Timer>,
 }
 
 impl PassSet for ViewPasses {
@@ -212,6 +215,7 @@ impl PassSet for ViewPasses {
             holes_up: gpu.compute_pipeline("holes_up", "main")?,
             no_targets: gpu.storage_buffer("views no targets", 16),
             pool: Mutex::new(Vec::new()),
+            timer: Mutex::new(Timer::new(gpu, 64)),
         })
     }
 }
@@ -320,6 +324,7 @@ impl ViewPasses {
         ts: &[f32],
         params: &ViewParams,
         outputs: &[&wgpu::Buffer],
+        mut timer: Option<&mut Timer>,
     ) -> Result<()> {
         if ts.len() != outputs.len() {
             return Err(Error::Invalid(format!(
@@ -328,9 +333,9 @@ impl ViewPasses {
                 outputs.len()
             )));
         }
-        let r = self.prepare(gpu, encoder, inputs, ts, params, outputs)?;
+        let r = self.prepare(gpu, encoder, inputs, ts, params, outputs, timer.as_deref_mut())?;
         for (&t, out) in ts.iter().zip(outputs) {
-            self.record_view(gpu, encoder, inputs, &r, t, params, None, out);
+            self.record_view(gpu, encoder, inputs, &r, t, params, None, out, timer.as_deref_mut());
         }
         Ok(())
     }
@@ -363,12 +368,13 @@ impl ViewPasses {
                 2 * n * 16
             )));
         }
-        let r = self.prepare(gpu, encoder, inputs, &[t], params, &[output])?;
-        self.record_view(gpu, encoder, inputs, &r, t, params, Some(targets), output);
+        let r = self.prepare(gpu, encoder, inputs, &[t], params, &[output], None)?;
+        self.record_view(gpu, encoder, inputs, &r, t, params, Some(targets), output, None);
         Ok(())
     }
 
     /// Checks the inputs and records the per-pair key pass; returns the scratch of this size.
+    #[allow(clippy::too_many_arguments)]
     fn prepare(
         &self,
         gpu: &Gpu,
@@ -377,6 +383,7 @@ impl ViewPasses {
         ts: &[f32],
         params: &ViewParams,
         outputs: &[&wgpu::Buffer],
+        timer: Option<&mut Timer>,
     ) -> Result<Arc<ViewResources>> {
         params.validate()?;
         for &t in ts {
@@ -430,7 +437,7 @@ impl ViewPasses {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("splat_keys"),
-                timestamp_writes: None,
+                timestamp_writes: timer.and_then(|t| t.pass_writes("views splat keys")),
             });
             pass.set_pipeline(&self.keys);
             pass.set_bind_group(0, &keys_bind, &[]);
@@ -451,6 +458,7 @@ impl ViewPasses {
         params: &ViewParams,
         targets: Option<&wgpu::Buffer>,
         out: &wgpu::Buffer,
+        mut timer: Option<&mut Timer>,
     ) {
         let (w, h) = (inputs.width, inputs.height);
         let n = w as u64 * h as u64;
@@ -507,25 +515,36 @@ impl ViewPasses {
         );
         encoder.clear_buffer(&r.depth, 0, None);
         encoder.clear_buffer(&r.accum, 0, None);
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("views"),
-            timestamp_writes: None,
-        });
-        pass.set_pipeline(&self.depth);
-        pass.set_bind_group(0, &depth_bind, &[]);
-        pass.dispatch_workgroups(gx, gy, 2);
-        pass.set_pipeline(&self.accumulate);
-        pass.set_bind_group(0, &accum_bind, &[]);
-        pass.dispatch_workgroups(gx, gy, 2);
-        pass.set_pipeline(&self.fuse);
-        pass.set_bind_group(0, &fuse_bind, &[]);
-        pass.dispatch_workgroups(gx, gy, 1);
-        self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
-        pass.set_pipeline(&self.transfer);
-        pass.set_bind_group(0, &transfer_bind, &[]);
-        pass.dispatch_workgroups(gx, gy, 1);
-        self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
-        drop(pass);
+        // One compute pass per stage, so each gets its own timestamps.
+        {
+            let mut pass = timed_pass(encoder, "views splat depth", timer.as_deref_mut());
+            pass.set_pipeline(&self.depth);
+            pass.set_bind_group(0, &depth_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 2);
+        }
+        {
+            let mut pass = timed_pass(encoder, "views splat accumulate", timer.as_deref_mut());
+            pass.set_pipeline(&self.accumulate);
+            pass.set_bind_group(0, &accum_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 2);
+        }
+        {
+            let mut pass = timed_pass(encoder, "views fuse", timer.as_deref_mut());
+            pass.set_pipeline(&self.fuse);
+            pass.set_bind_group(0, &fuse_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        {
+            let mut pass = timed_pass(encoder, "views colour transfer", timer.as_deref_mut());
+            self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
+            pass.set_pipeline(&self.transfer);
+            pass.set_bind_group(0, &transfer_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        {
+            let mut pass = timed_pass(encoder, "views hole filling", timer.as_deref_mut());
+            self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
+        }
         encoder.copy_buffer_to_buffer(&r.colour[0], 0, out, 0, n * 16);
     }
 }
@@ -600,6 +619,24 @@ impl Renderer {
         ts: &[f32],
         params: &ViewParams,
     ) -> Result<Vec<Image>> {
+        self.views_from_flow_timed(a, b, flow_ab, flow_ba, conf_ab, conf_ba, ts, params)
+            .map(|(views, _)| views)
+    }
+
+    /// [`Renderer::views_from_flow`] with the GPU time of each stage (empty without timestamp
+    /// queries).
+    #[allow(clippy::too_many_arguments)]
+    pub fn views_from_flow_timed(
+        &self,
+        a: &Image,
+        b: &Image,
+        flow_ab: &FlowField,
+        flow_ba: &FlowField,
+        conf_ab: Option<&[f32]>,
+        conf_ba: Option<&[f32]>,
+        ts: &[f32],
+        params: &ViewParams,
+    ) -> Result<(Vec<Image>, Vec<PassTiming>)> {
         check_views_input(a, b, flow_ab, flow_ba, conf_ab, conf_ba, ts)?;
         params.validate()?;
         let (w, h) = (a.width, a.height);
@@ -640,20 +677,25 @@ impl Renderer {
             width: w,
             height: h,
         };
-        passes.record(gpu, &mut encoder, &inputs, ts, params, &out_refs)?;
+        let mut timer = passes.timer.lock().unwrap_or_else(|p| p.into_inner());
+        timer.reset();
+        passes.record(gpu, &mut encoder, &inputs, ts, params, &out_refs, Some(&mut timer))?;
         for (k, out) in outputs.iter().enumerate() {
             encoder.copy_buffer_to_buffer(out, 0, &staging, k as u64 * bytes, bytes);
         }
+        timer.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
         let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
-        Ok(data
+        let timings = timer.results(gpu);
+        let views = data
             .chunks_exact(n)
             .map(|px| Image {
                 width: w,
                 height: h,
                 pixels: px.to_vec(),
             })
-            .collect())
+            .collect();
+        Ok((views, timings))
     }
 
     /// Flow both ways ([`Renderer::flow`]) then the views at every t with the flow's
