@@ -166,3 +166,226 @@ fn usage_errors_exit_2() {
     let out = closeup(&["no-such-command"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+fn write_test_image(path: &Path, width: u32, height: u32, seed: f32) {
+    let mut img = closeup::Image::filled(width, height, [0.0, 0.0, 0.0, 1.0]);
+    for y in 0..height {
+        for x in 0..width {
+            let v = 0.5 + 0.3 * ((x as f32 * 0.3 + seed).sin() * (y as f32 * 0.2).cos());
+            img.set(x, y, [v, 1.0 - v, 0.5, 1.0]);
+        }
+    }
+    closeup::io::write_png(path, &img).unwrap();
+}
+
+#[test]
+fn flow_bad_inputs_are_one_line_errors() {
+    let dir = temp_dir("cli_flow_bad");
+    let (a, b, small) = (dir.join("a.png"), dir.join("b.png"), dir.join("small.png"));
+    write_test_image(&a, 64, 48, 0.0);
+    write_test_image(&b, 60, 48, 0.5);
+    write_test_image(&small, 15, 15, 0.0);
+    let out = dir.join("ab.flo");
+    let o = out.to_str().unwrap();
+    let line = assert_one_line_error(
+        &closeup(&["flow", a.to_str().unwrap(), b.to_str().unwrap(), "-o", o]),
+        1,
+    );
+    assert!(line.contains("a.png") && line.contains("b.png"), "{line}");
+    let missing = dir.join("missing.png");
+    let line = assert_one_line_error(
+        &closeup(&[
+            "flow",
+            a.to_str().unwrap(),
+            missing.to_str().unwrap(),
+            "-o",
+            o,
+        ]),
+        1,
+    );
+    assert!(line.contains("missing.png"), "{line}");
+    let line = assert_one_line_error(
+        &closeup(&[
+            "flow",
+            small.to_str().unwrap(),
+            small.to_str().unwrap(),
+            "-o",
+            o,
+        ]),
+        1,
+    );
+    assert!(line.contains("16"), "{line}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn flow_writes_flo_viz_and_confidence() {
+    let dir = temp_dir("cli_flow_ok");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    write_test_image(&a, 64, 48, 0.0);
+    write_test_image(&b, 64, 48, 0.3);
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let out = closeup(&[
+        "flow",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        &p("ab.flo"),
+        "--backward",
+        &p("ba.flo"),
+        "--viz",
+        &p("ab.png"),
+        "--confidence",
+        &p("c.png"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let flow = closeup::io::read_flo(dir.join("ab.flo")).unwrap();
+    assert_eq!((flow.width, flow.height), (64, 48));
+    closeup::io::read_flo(dir.join("ba.flo")).unwrap();
+    closeup::io::read_image(dir.join("ab.png")).unwrap();
+    closeup::io::read_image(dir.join("c.png")).unwrap();
+}
+
+#[test]
+fn colour_and_register_bad_inputs() {
+    let dir = temp_dir("cli_align_bad");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    write_test_image(&a, 64, 48, 0.0);
+    write_test_image(&b, 64, 48, 0.2);
+    let out = dir.join("out.png");
+    let o = out.to_str().unwrap();
+    let bad_to = closeup(&[
+        "colour",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        o,
+        "--to",
+        "sideways",
+    ]);
+    assert_eq!(bad_to.status.code(), Some(2));
+    let malformed = dir.join("h_bad.txt");
+    std::fs::write(&malformed, "1 0 0\n0 1 0\n").unwrap();
+    let line = assert_one_line_error(
+        &closeup(&[
+            "register",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-o",
+            o,
+            "--homography",
+            malformed.to_str().unwrap(),
+        ]),
+        1,
+    );
+    assert!(line.contains("h_bad.txt"), "{line}");
+    let singular = dir.join("h_singular.txt");
+    std::fs::write(&singular, "1 2 3\n2 4 6\n0 0 1\n").unwrap();
+    let line = assert_one_line_error(
+        &closeup(&[
+            "register",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-o",
+            o,
+            "--homography",
+            singular.to_str().unwrap(),
+        ]),
+        1,
+    );
+    assert!(line.contains("h_singular.txt"), "{line}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn sequence_bad_inputs() {
+    let dir = temp_dir("cli_sequence_bad");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    let missing = dir.join("no_such_input");
+    let line = assert_one_line_error(
+        &closeup(&[
+            "sequence",
+            missing.to_str().unwrap(),
+            "-o",
+            o,
+            "--factor",
+            "2",
+        ]),
+        1,
+    );
+    assert!(line.contains("no_such_input"), "{line}");
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    write_test_image(&frames.join("f_1.png"), 32, 24, 0.0);
+    write_test_image(&frames.join("f_2.png"), 32, 24, 0.1);
+    let f = frames.to_str().unwrap();
+    assert_eq!(
+        closeup(&["sequence", f, "-o", o, "--factor", "0"])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(
+        closeup(&["sequence", f, "-o", o, "--factor", "2", "--range", "3..1"])
+            .status
+            .code(),
+        Some(2)
+    );
+    // A video input without ffmpeg on PATH is a clear error, not a hang or a panic.
+    let video = dir.join("clip.mp4");
+    std::fs::write(&video, b"not really a video").unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_closeup"));
+    cmd.args([
+        "sequence",
+        video.to_str().unwrap(),
+        "-o",
+        o,
+        "--factor",
+        "2",
+    ])
+    .env("PATH", dir.join("empty-path"));
+    let line = assert_one_line_error(&cmd.output().unwrap(), 1);
+    assert!(line.contains("ffmpeg"), "{line}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn bench_json_has_the_documented_fields() {
+    let out = closeup(&[
+        "bench", "--size", "64x48", "--frames", "1", "--warmup", "0", "--json", "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("bench --json");
+    for key in [
+        "adapter",
+        "width",
+        "height",
+        "frames",
+        "gpu_ms_per_frame",
+        "wall_ms_per_frame",
+        "fps",
+        "passes",
+    ] {
+        assert!(json.get(key).is_some(), "{key} missing: {json}");
+    }
+    assert_eq!(json["width"], 64);
+    assert!(json["wall_ms_per_frame"].as_f64().unwrap() > 0.0);
+    let passes = json["passes"].as_array().unwrap();
+    if json["timestamps"] == true {
+        assert!(passes
+            .iter()
+            .any(|p| p["name"].as_str().unwrap().starts_with("flow")));
+        assert!(passes
+            .iter()
+            .any(|p| p["name"].as_str().unwrap().starts_with("views")));
+    }
+}

@@ -274,7 +274,7 @@ impl Gpu {
             pipeline_cache: self.features.contains(wgpu::Features::PIPELINE_CACHE),
             subgroups: self.features.contains(wgpu::Features::SUBGROUP),
             max_texture_dimension_2d: l.max_texture_dimension_2d,
-            max_storage_buffer_binding_size: l.max_storage_buffer_binding_size as u64,
+            max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
             max_buffer_size: l.max_buffer_size,
             max_compute_workgroup_size_x: l.max_compute_workgroup_size_x,
             max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
@@ -293,7 +293,7 @@ impl Gpu {
         bytes_per_pixel: u64,
     ) -> Result<(), GpuError> {
         let bytes = width as u64 * height as u64 * bytes_per_pixel;
-        let max_binding = self.limits.max_storage_buffer_binding_size as u64;
+        let max_binding = self.limits.max_storage_buffer_binding_size;
         if bytes > max_binding || bytes > self.limits.max_buffer_size {
             return Err(GpuError::TooLarge {
                 width,

@@ -397,42 +397,7 @@ fn json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
     }
 }
 
-/// `CLOSEUP_SCENE_DUMP=DIR cargo test --release --lib scene::tests::dump -- --ignored --nocapture`
-/// writes every scene at 640 x 480 under DIR and prints the render times.
-#[test]
-#[ignore = "writes files; run by hand"]
-fn dump_scenes_at_full_size() {
-    let Some(root) = std::env::var_os("CLOSEUP_SCENE_DUMP") else {
-        return;
-    };
-    let root = PathBuf::from(root);
-    std::fs::create_dir_all(&root).unwrap();
-    for &name in scene_names() {
-        let s = write_scene(name, &root.join(name), 640, 480).unwrap();
-        println!("{name}: {:.2} s, {} files", s.render_seconds, s.files.len());
-    }
-}
 
-/// `cargo test --release --lib scene::tests::time_render -- --ignored --nocapture` prints the
-/// in-memory render time of every scene at 640 x 480 (`CLOSEUP_SCENE` picks one).
-#[test]
-#[ignore = "timing; run by hand"]
-fn time_render_full_size() {
-    let only = std::env::var("CLOSEUP_SCENE").ok();
-    for &name in scene_names() {
-        if only.as_deref().is_some_and(|o| o != name) {
-            continue;
-        }
-        let t = std::time::Instant::now();
-        let s = render_scene(name, 640, 480).unwrap();
-        println!(
-            "{name}: {:.2} s ({} views, {} close-ups)",
-            t.elapsed().as_secs_f64(),
-            s.views.len(),
-            s.zooms.len()
-        );
-    }
-}
 
 #[test]
 fn covering_shortcut_does_not_change_renders() {

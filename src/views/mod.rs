@@ -316,6 +316,7 @@ impl ViewPasses {
     /// Records the views at every `ts[k]` into `outputs[k]` (`array<vec4<f32>>`, `width ×
     /// height`), reading only GPU buffers: nothing is read back, so a caller can chain this after
     /// its own flow passes in the same encoder.
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
         gpu: &Gpu,
@@ -542,7 +543,7 @@ impl ViewPasses {
             pass.dispatch_workgroups(gx, gy, 1);
         }
         {
-            let mut pass = timed_pass(encoder, "views hole filling", timer.as_deref_mut());
+            let mut pass = timed_pass(encoder, "views hole filling", timer);
             self.record_push_pull(&mut pass, &r.sizes, &r.down, &r.up);
         }
         encoder.copy_buffer_to_buffer(&r.colour[0], 0, out, 0, n * 16);
