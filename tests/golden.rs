@@ -38,3 +38,41 @@ fn gpu_pyramid_is_golden() {
         0,
     );
 }
+
+fn bbb_pair(width: u32, height: u32) -> (Image, Image) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bbb");
+    let read = |n: &str| {
+        closeup::io::read_image(dir.join(n))
+            .unwrap()
+            .resized(width, height)
+    };
+    (read("frame_050.png"), read("frame_052.png"))
+}
+
+#[test]
+fn pipeline_views_of_a_scene_are_golden() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("layers", 160, 120).unwrap();
+    let (a, b) = (&scene.views[0], scene.views.last().unwrap());
+    let options = closeup::pipeline::PipelineOptions::for_video();
+    let views = r.synthesize_views(a, b, &[0.25, 0.5, 0.75], &options).unwrap();
+    for (t, view) in [0.25, 0.5, 0.75].iter().zip(&views) {
+        common::golden::check(&format!("views_layers_160x120_t{t}"), view, 1);
+    }
+}
+
+#[test]
+fn pipeline_on_the_real_frames_is_golden() {
+    let r = common::renderer();
+    let (a, b) = bbb_pair(192, 108);
+    let options = closeup::pipeline::PipelineOptions::for_video();
+    let pair = r.prepare_pair(&a, &b, &options).unwrap();
+    let views = r.views_of_pair(&pair, &[0.5], &options).unwrap();
+    common::golden::check("views_bbb_192x108_t0.5", &views[0], 1);
+    let params = closeup::zoom::ZoomParams {
+        s: 1.5,
+        ..Default::default()
+    };
+    let zoom = r.closeup_of_pair(&pair, &params, &options).unwrap();
+    common::golden::check("zoom_bbb_192x108_s1.5", &zoom.image, 1);
+}

@@ -5,7 +5,6 @@
 mod common;
 
 use closeup::eval::{psnr, simple_magnify};
-use closeup::flow::FlowParams;
 use closeup::scene::{render_scene, RenderedScene};
 use closeup::views::ViewParams;
 use closeup::zoom::{ZoomOutput, ZoomParams};
@@ -74,10 +73,10 @@ fn zoom_one_reproduces_the_view() {
         s: 1.0,
         ..Default::default()
     };
-    let fp = FlowParams::default();
-    let out = r.zoom(a, b, &params, &fp, &ViewParams::default()).unwrap();
+    let options = closeup::pipeline::PipelineOptions::for_video();
+    let out = r.synthesize_closeup(a, b, &params, &options).unwrap();
     let view = r
-        .interpolate(a, b, &[0.5], &fp, &ViewParams::default())
+        .synthesize_views(a, b, &[0.5], &options)
         .unwrap()
         .remove(0);
     let p = psnr(&out.image, &view, None);

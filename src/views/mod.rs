@@ -17,7 +17,6 @@ pub mod reference;
 use std::sync::{Arc, Mutex};
 
 use crate::error::{Error, Result};
-use crate::flow::FlowParams;
 use crate::gpu::timing::timed_pass;
 use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
 use crate::gpu_data::{HoleLevelParams, ViewPassParams};
@@ -697,34 +696,6 @@ impl Renderer {
             })
             .collect();
         Ok((views, timings))
-    }
-
-    /// Flow both ways ([`Renderer::flow`]) then the views at every t with the flow's
-    /// forward–backward confidences. The flow currently goes through the host between the two.
-    pub fn interpolate(
-        &self,
-        a: &Image,
-        b: &Image,
-        ts: &[f32],
-        flow_params: &FlowParams,
-        params: &ViewParams,
-    ) -> Result<Vec<Image>> {
-        for &t in ts {
-            check_t(t)?;
-        }
-        params.validate()?;
-        flow_params.validate()?;
-        let flow = self.flow(a, b, flow_params)?;
-        self.views_from_flow(
-            a,
-            b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
-            ts,
-            params,
-        )
     }
 }
 

@@ -369,32 +369,6 @@ fn to_images(data: Vec<[f32; 4]>, w: u32, h: u32) -> Vec<Image> {
 }
 
 impl Renderer {
-    /// Flow both ways ([`Renderer::flow`]) then [`Renderer::zoom_from_flow`] with the flow's
-    /// forward–backward confidences.
-    pub fn zoom(
-        &self,
-        a: &Image,
-        b: &Image,
-        params: &ZoomParams,
-        flow_params: &FlowParams,
-        view_params: &ViewParams,
-    ) -> Result<ZoomOutput> {
-        params.validate(a.width, a.height)?;
-        flow_params.validate()?;
-        view_params.validate()?;
-        let flow = self.flow(a, b, flow_params)?;
-        self.zoom_from_flow(
-            a,
-            b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
-            params,
-            view_params,
-        )
-    }
-
     /// The close-up from two images and their flows both ways (confidence 1 where none is
     /// given, e.g. for ground-truth flow).
     #[allow(clippy::too_many_arguments)]
