@@ -1,6 +1,8 @@
 // Resamples B into A's frame by a homography (registration, DESIGN §2.2): output pixel centre p
 // samples B at H·p (x_B ~ H·x_A here: the host passes the inverse of the file's B→A matrix).
-// Bilinear, clamped to the border like `Image::sample_bilinear`. Border policy: where H·p falls
+// Bicubic (Keys, a = −0.5: interpolating, and sharper than bilinear, so a registered image that
+// is resampled again downstream keeps its texture), clamped to the border and to [0, 1]. Border
+// policy: where H·p falls
 // outside B the colour is the clamped border sample (so the flow estimator sees no black edge)
 // but alpha is 0, marking the pixel as not covered by B.
 
@@ -34,6 +36,17 @@ fn texel(x: i32, y: i32) -> vec4<f32> {
     return src[u32(cy) * params.src_width + u32(cx)];
 }
 
+// Keys cubic weights of the taps at offsets -1, 0, 1, 2 for a fraction a in [0, 1).
+// Keep in sync with `keys_weights` in src/align/register.rs.
+fn keys_weights(a: f32) -> vec4<f32> {
+    return vec4<f32>(
+        ((-0.5 * a + 1.0) * a - 0.5) * a,
+        (1.5 * a - 2.5) * a * a + 1.0,
+        ((-1.5 * a + 2.0) * a + 0.5) * a,
+        (0.5 * a - 0.5) * a * a,
+    );
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.width || id.y >= params.height {
@@ -56,9 +69,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let ay = fy - y0;
     let ix = i32(x0);
     let iy = i32(y0);
-    let top = mix(texel(ix, iy), texel(ix + 1, iy), ax);
-    let bottom = mix(texel(ix, iy + 1), texel(ix + 1, iy + 1), ax);
-    var c = mix(top, bottom, ay);
+    let wx = keys_weights(ax);
+    let wy = keys_weights(ay);
+    var c = vec4<f32>(0.0);
+    for (var j = 0; j < 4; j++) {
+        let row = wx.x * texel(ix - 1, iy + j - 1) + wx.y * texel(ix, iy + j - 1)
+            + wx.z * texel(ix + 1, iy + j - 1) + wx.w * texel(ix + 2, iy + j - 1);
+        c += wy[j] * row;
+    }
+    c = clamp(c, vec4<f32>(0.0), vec4<f32>(1.0));
     if !inside {
         c.a = 0.0;
     }

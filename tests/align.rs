@@ -302,9 +302,17 @@ fn registration_keeps_parallax_under_rotation() {
     let e_rot = flow_errors(&rotated.forward, &scene.flow_01, Some(&occ));
     let fixed = r.flow(a, &registered, &params).unwrap();
     let e_fixed = flow_errors(&fixed.forward, &scene.flow_01, Some(&occ));
+    // The floor set by resampling alone: B_rot registered by the exact homography (two bilinear
+    // resamplings of B in all).
+    let exact = r.apply_registration(&b_rot, &roll).unwrap();
+    let e_exact = flow_errors(
+        &r.flow(a, &exact, &params).unwrap().forward,
+        &scene.flow_01,
+        Some(&occ),
+    );
     eprintln!(
-        "rotation 2°: model {:?}, inlier ratio {:.3}, rms {:.3} px; AEPE unrotated {:.3}, rotated {:.3}, registered {:.3}",
-        reg.model, reg.inlier_ratio, reg.rms_px, e_plain.aepe, e_rot.aepe, e_fixed.aepe
+        "rotation 2°: model {:?}, inlier ratio {:.3}, rms {:.3} px; AEPE unrotated {:.3}, rotated {:.3}, registered {:.3} (exact homography {:.3})",
+        reg.model, reg.inlier_ratio, reg.rms_px, e_plain.aepe, e_rot.aepe, e_fixed.aepe, e_exact.aepe
     );
     let (rot, t, focal) = reg.pose.expect("the rotation model reports its pose");
     let w_rec = homography::rotation_to_vector(&rot);
@@ -355,97 +363,4 @@ fn degenerate_and_bad_inputs() {
         to: DVec2::new(3.0, -2.0),
     };
     assert!(homography::reprojection_error(&h, &m) < 1e-12);
-}
-
-#[test]
-#[ignore]
-fn zz_probe() {
-    use closeup::align::homography::{intrinsics, rotation_from_vector, rotation_to_vector};
-    let r = common::renderer();
-    let sizes: Vec<(u32, u32)> = std::env::var("PROBE_SIZES")
-        .unwrap_or("320x240".into())
-        .split(',')
-        .map(|s| {
-            let v: Vec<u32> = s.split('x').map(|x| x.parse().unwrap()).collect();
-            (v[0], v[1])
-        })
-        .collect();
-    let scenes = std::env::var("PROBE_SCENES").unwrap_or("layers".into());
-    let focal_scale: f64 = std::env::var("PROBE_FOCAL").map(|s| s.parse().unwrap()).unwrap_or(0.0);
-    for (w, h) in sizes {
-        for name in scenes.split(',') {
-            let scene = closeup::scene::render_scene(name, w, h).unwrap();
-            let (a, b) = (&scene.views[0], &scene.views[4]);
-            let f = (w as f64).min(h as f64 * 4.0 / 3.0);
-            let k = intrinsics(w, h, f);
-            let params = FlowParams::default();
-            let plain = r.flow(a, b, &params).unwrap();
-            let mut rp = RegisterParams::default();
-            if focal_scale > 0.0 {
-                rp.focal_px = Some(f * focal_scale);
-            }
-            for wdeg in [[0.0, 0.0, 2.0], [0.0, 0.0, -3.0], [0.5, -0.7, 1.5], [0.0, 0.0, 0.0]] {
-                let wv = glam::DVec3::new(wdeg[0], wdeg[1], wdeg[2]) * (std::f64::consts::PI / 180.0);
-                let hr = k * rotation_from_vector(wv) * k.inverse();
-                let b_rot = r.warp_homography(b, &hr, w, h).unwrap();
-                let reg = r.register(a, &b_rot, &rp).unwrap();
-                let registered = r.apply_registration(&b_rot, &reg.h).unwrap();
-                let mut occ = scene.occ_01.clone();
-                for y in 0..h {
-                    for x in 0..w {
-                        let i = (y * w + x) as usize;
-                        let [dx, dy] = scene.flow_01.get(x, y);
-                        let q = registered.sample_bilinear(x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
-                        let q2 = b_rot.sample_bilinear(x as f32 + 0.5 + dx, y as f32 + 0.5 + dy);
-                        if q[3] < 1.0 || registered.pixels[i][3] < 1.0 || q2[3] < 1.0 {
-                            occ.values[i] = true;
-                        }
-                    }
-                }
-                let e_plain = flow_errors(&plain.forward, &scene.flow_01, Some(&occ));
-                let fixed = r.flow(a, &registered, &params).unwrap();
-                let e_fixed = flow_errors(&fixed.forward, &scene.flow_01, Some(&occ));
-                let oracle = r.apply_registration(&b_rot, &hr).unwrap();
-                let e_oracle = flow_errors(&r.flow(a, &oracle, &params).unwrap().forward, &scene.flow_01, Some(&occ));
-                eprintln!("ORACLE {name} {wdeg:?} {:.3}", e_oracle.aepe / e_plain.aepe);
-                let err = homography::corner_displacement(&(hr.inverse() * reg.h), w, h);
-                let rec = reg.pose.map(|(rr, _, _)| rotation_to_vector(&rr) * 180.0 / std::f64::consts::PI);
-                eprintln!(
-                    "PROBE {name} {w}x{h} rot {wdeg:?}: {:?} inl {:.3} rec {:?} t {:?} cornerErr {err:.3} AEPE plain {:.3} reg {:.3} ratio {:.3} {:?}",
-                    reg.model, reg.inlier_ratio, rec.map(|v| [(v.x*1000.0).round()/1000.0,(v.y*1000.0).round()/1000.0,(v.z*1000.0).round()/1000.0]), reg.pose.map(|p| p.1), e_plain.aepe, e_fixed.aepe, e_fixed.aepe / e_plain.aepe, reg.warning
-                );
-            }
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn zz_probe_blur() {
-    let r = common::renderer();
-    for name in ["layers", "floor", "thin"] {
-        let (w, h) = (320, 240);
-        let scene = closeup::scene::render_scene(name, w, h).unwrap();
-        let (a, b) = (&scene.views[0], &scene.views[4]);
-        let params = FlowParams::default();
-        let plain = r.flow(a, b, &params).unwrap();
-        let e0 = flow_errors(&plain.forward, &scene.flow_01, Some(&scene.occ_01));
-        for s in [0.1, 0.25, 0.5] {
-            let t = from_rows([[1.0, 0.0, s], [0.0, 1.0, s], [0.0, 0.0, 1.0]]);
-            let b1 = r.warp_homography(b, &t, w, h).unwrap();
-            let b2 = r.warp_homography(&b1, &t.inverse(), w, h).unwrap();
-            let mut occ = scene.occ_01.clone();
-            for y in 0..h {
-                for x in 0..w {
-                    if x < 3 || y < 3 || x >= w - 3 || y >= h - 3 {
-                        occ.values[(y * w + x) as usize] = true;
-                    }
-                }
-            }
-            let f2 = r.flow(a, &b2, &params).unwrap();
-            let e2 = flow_errors(&f2.forward, &scene.flow_01, Some(&occ));
-            let e0b = flow_errors(&plain.forward, &scene.flow_01, Some(&occ));
-            eprintln!("BLUR {name} shift {s}: plain {:.3} ({:.3}) blurred {:.3}", e0.aepe, e0b.aepe, e2.aepe);
-        }
-    }
 }

@@ -27,10 +27,8 @@ use crate::gpu_data::{CornerParams, WarpParams};
 use crate::render::{PassSet, Renderer};
 use crate::types::Image;
 
-use super::homography::{
-    apply, corner_displacement, intrinsics, ransac_homography, Match,
-};
-use super::essential::ransac_pose;
+use super::essential::{drop_weak_rotation, ransac_pose, ransac_pose_focal};
+use super::homography::{apply, corner_displacement, intrinsics, ransac_homography, Match};
 
 /// The pipeline option `--register off|auto|FILE`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -89,10 +87,27 @@ pub struct RegisterParams {
     pub planar_ratio: f64,
     /// Below this inlier ratio the fit counts as poor and registration is skipped.
     pub min_inlier_ratio: f64,
-    /// A homography moving no image corner further than this (px) counts as the identity.
+    /// A homography moving no image corner further than this (px) counts as the identity. The
+    /// warp resamples B bilinearly, which itself costs the flow accuracy (measured on the layers,
+    /// floor and thin scenes at 320×240: a 0.1 px round trip raises LK's AEPE by 4–13 %, a
+    /// 0.25 px one by 9–33 %), so a correction smaller than this is not worth it.
     pub identity_px: f64,
-    /// Focal length in pixels for the rotation model (`None`: [`default_focal`]).
+    /// Focal length in pixels for the rotation model. `None`: searched from half to twice
+    /// [`default_focal`], keeping the default unless another value explains the matches clearly
+    /// better (see [`focal_min_chi2`](Self::focal_min_chi2) and
+    /// [`ransac_pose_focal`](super::essential::ransac_pose_focal)).
     pub focal_px: Option<f64>,
+    /// The focal search leaves the default unless its cost (px²) falls by at least this many
+    /// times the noise variance of the matches (a χ²₁ quantile; 10.8 is its 99.9 % point).
+    pub focal_min_chi2: f64,
+    /// The rotation the matches determine worst (a pan across a sideways step) is kept only
+    /// when it is this significant (χ²₁ of its cost increase; 10.8 is the 99.9 % point), else
+    /// it is left as parallax (see [`drop_weak_rotation`]).
+    pub weak_rotation_chi2: f64,
+    /// At most this many times, track the corners again against B warped by the current
+    /// estimate and refit on those tracks (removes the tracker's bias on large displacements);
+    /// stops early once the estimate moves the corners by less than 0.01 px.
+    pub retrack_passes: u32,
     /// Parameters of the sparse tracker.
     pub flow: FlowParams,
 }
@@ -107,8 +122,11 @@ impl Default for RegisterParams {
             ransac_iterations: 2000,
             planar_ratio: 0.9,
             min_inlier_ratio: 0.3,
-            identity_px: 0.1,
+            identity_px: 0.5,
             focal_px: None,
+            focal_min_chi2: 10.8,
+            retrack_passes: 3,
+            weak_rotation_chi2: 10.8,
             flow: FlowParams::default(),
         }
     }
@@ -184,8 +202,47 @@ impl PassSet for RegisterPasses {
     }
 }
 
-/// Plain-Rust reference of shaders/register_warp.wgsl: `out(p) = src(M·p)` bilinear, clamped,
+/// Plain-Rust reference of shaders/register_warp.wgsl: `out(p) = src(M·p)` bicubic (Keys), clamped,
 /// alpha 0 where M·p falls outside `src`.
+/// Keys cubic weights (a = −0.5) of the taps at offsets −1, 0, 1, 2 for a fraction `a` in [0, 1).
+/// Keep in sync with `keys_weights` in shaders/register_warp.wgsl.
+fn keys_weights(a: f32) -> [f32; 4] {
+    [
+        ((-0.5 * a + 1.0) * a - 0.5) * a,
+        (1.5 * a - 2.5) * a * a + 1.0,
+        ((-1.5 * a + 2.0) * a + 0.5) * a,
+        (0.5 * a - 0.5) * a * a,
+    ]
+}
+
+/// Bicubic sample at continuous pixel coordinates, clamped to the border and to [0, 1].
+fn sample_bicubic(src: &Image, x: f32, y: f32) -> [f32; 4] {
+    let (fx, fy) = (x - 0.5, y - 0.5);
+    let (x0, y0) = (fx.floor(), fy.floor());
+    let (wx, wy) = (keys_weights(fx - x0), keys_weights(fy - y0));
+    let (ix, iy) = (x0 as i64, y0 as i64);
+    let texel = |x: i64, y: i64| {
+        src.get(
+            x.clamp(0, src.width as i64 - 1) as u32,
+            y.clamp(0, src.height as i64 - 1) as u32,
+        )
+    };
+    let mut out = [0.0f32; 4];
+    for (j, wyj) in wy.iter().enumerate() {
+        let mut row = [0.0f32; 4];
+        for (i, wxi) in wx.iter().enumerate() {
+            let t = texel(ix + i as i64 - 1, iy + j as i64 - 1);
+            for c in 0..4 {
+                row[c] += wxi * t[c];
+            }
+        }
+        for c in 0..4 {
+            out[c] += wyj * row[c];
+        }
+    }
+    out.map(|v| v.clamp(0.0, 1.0))
+}
+
 pub fn warp_homography_cpu(src: &Image, m: &DMat3, width: u32, height: u32) -> Image {
     let mf = super::homography::to_rows(m).map(|r| r.map(|v| v as f32));
     let (sw, sh) = (src.width as f32, src.height as f32);
@@ -199,7 +256,7 @@ pub fn warp_homography_cpu(src: &Image, m: &DMat3, width: u32, height: u32) -> I
             let inside = qw > 0.0 && qx >= 0.0 && qy >= 0.0 && qx <= sw && qy <= sh;
             let fx = if qw > 0.0 { qx } else { 0.5 }.clamp(-1.0, sw + 1.0);
             let fy = if qw > 0.0 { qy } else { 0.5 }.clamp(-1.0, sh + 1.0);
-            let mut c = src.sample_bilinear(fx, fy);
+            let mut c = sample_bicubic(src, fx, fy);
             if !inside {
                 c[3] = 0.0;
             }
@@ -226,7 +283,7 @@ fn check_image(image: &Image, what: &str) -> Result<()> {
 
 impl Renderer {
     /// Resamples `src` on the GPU into a `width`×`height` image: `out(p) = src(M·p)` for pixel
-    /// centres p (bilinear, clamped; alpha 0 where M·p is outside `src`).
+    /// centres p (bicubic, clamped; alpha 0 where M·p is outside `src`).
     pub fn warp_homography(
         &self,
         src: &Image,
@@ -437,13 +494,34 @@ impl Renderer {
             out.warning = Some("registration skipped: no homography fits the matches".into());
             return Ok(out);
         } else {
-            let focal = params.focal_px.unwrap_or(default_focal(w, h));
-            let k = intrinsics(w, h, focal);
-            let Some(fit) = ransac_pose(&matches, &k, params.threshold_px, params.ransac_iterations)
-            else {
+            let fitted = match params.focal_px {
+                Some(focal) => {
+                    let k = intrinsics(w, h, focal);
+                    ransac_pose(&matches, &k, params.threshold_px, params.ransac_iterations)
+                        .map(|fit| (focal, fit))
+                }
+                None => ransac_pose_focal(
+                    &matches,
+                    w,
+                    h,
+                    default_focal(w, h),
+                    params.threshold_px,
+                    params.ransac_iterations,
+                    params.focal_min_chi2,
+                ),
+            };
+            let Some((focal, mut fit)) = fitted else {
                 out.warning = Some("registration skipped: the rotation fit failed".into());
                 return Ok(out);
             };
+            let k = intrinsics(w, h, focal);
+            drop_weak_rotation(
+                &mut fit,
+                &matches,
+                &k,
+                params.threshold_px,
+                params.weak_rotation_chi2,
+            );
             out.pose = Some((fit.r, fit.t, focal));
             // x_A ~ K R K⁻¹ x_B: R rotates B's rays into A's camera.
             (
@@ -468,6 +546,83 @@ impl Renderer {
         }
         if apply(&hm, DVec2::new(w as f64 / 2.0, h as f64 / 2.0)).is_none() {
             out.warning = Some("registration skipped: degenerate homography".into());
+            return Ok(out);
+        }
+        let mut hm = hm;
+        let first_ratio = out.inlier_ratio;
+        for _ in 0..params.retrack_passes {
+            // The sparse LK slightly under-measures large displacements (about 1 % of a 2° roll,
+            // where exact matches give the roll exactly), so track again against B warped by the
+            // estimate, where only the small remaining motion is left to measure, map those
+            // tracks back into B and refit the same model on them; repeat until the estimate
+            // settles (corners move < 0.01 px).
+            let warped = self.apply_registration(&b_matched, &hm)?;
+            let tracks = self.track_points(a, &warped, &points, &params.flow)?;
+            let hinv = hm.inverse();
+            let retracked: Vec<Match> = points
+                .iter()
+                .zip(&tracks)
+                .filter(|(_, t)| t.status == TrackStatus::Tracked)
+                .filter(|(_, t)| {
+                    // Only where the warped B has data (alpha 1 all around the track).
+                    warped.sample_bilinear(t.position[0], t.position[1])[3] >= 1.0
+                })
+                .filter_map(|(p, t)| {
+                    let q = DVec2::new(t.position[0] as f64, t.position[1] as f64);
+                    apply(&hinv, q).map(|from| Match {
+                        from,
+                        to: DVec2::new(p[0] as f64, p[1] as f64),
+                    })
+                })
+                .collect();
+            let refit = match (model, out.pose) {
+                _ if retracked.len() < 8 => None,
+                (FittedModel::Homography, _) => {
+                    ransac_homography(&retracked, params.threshold_px, params.ransac_iterations)
+                        .map(|f| (f.h, f.inlier_count(), f.rms, None))
+                }
+                (FittedModel::Rotation, Some((_, _, focal))) => {
+                    let k = intrinsics(w, h, focal);
+                    ransac_pose(
+                        &retracked,
+                        &k,
+                        params.threshold_px,
+                        params.ransac_iterations,
+                    )
+                    .map(|mut f| {
+                        drop_weak_rotation(
+                            &mut f,
+                            &retracked,
+                            &k,
+                            params.threshold_px,
+                            params.weak_rotation_chi2,
+                        );
+                        let pose = Some((f.r, f.t, focal));
+                        (k * f.r * k.inverse(), f.inlier_count(), f.rms_px, pose)
+                    })
+                }
+                _ => None,
+            };
+            // Keep the refit unless it explains clearly fewer of its matches.
+            let Some((h2, n2, rms2, pose2)) = refit else {
+                break;
+            };
+            let ratio = n2 as f64 / retracked.len() as f64;
+            if ratio < 0.95 * first_ratio {
+                break;
+            }
+            let change = corner_displacement(&(h2 * hm.inverse()), w, h);
+            hm = h2;
+            (out.tracked, out.inliers, out.inlier_ratio, out.rms_px) =
+                (retracked.len(), n2, ratio, rms2);
+            if pose2.is_some() {
+                out.pose = pose2;
+            }
+            if change < 0.01 {
+                break;
+            }
+        }
+        if corner_displacement(&hm, w, h) < params.identity_px {
             return Ok(out);
         }
         out.h = hm;
