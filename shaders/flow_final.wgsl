@@ -2,7 +2,8 @@
 // one pass (joint-bilateral, guided by the full-resolution luma): each output pixel averages the
 // 2×2 coarse vectors around it with bilinear × colour-similarity × confidence weights, so a
 // vector does not leak across an intensity edge into the other surface. Four pixels along a row
-// per invocation.
+// per invocation; with a coarse level at most half the size their 2×2 neighbourhoods lie in four
+// coarse columns, loaded once for all four.
 #import common
 #import flow_params
 
@@ -14,56 +15,71 @@
 @group(0) @binding(5) var<storage, read_write> flow: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read_write> confidence: array<f32>;
 
-fn one(x: u32, y: u32, ratio: vec2<f32>, inv_c: f32) {
-    let cw = params.coarse_width;
-    let ch = params.coarse_height;
-    let i = y * params.width + x;
-    let g = guide[i];
-    let pos = (vec2<f32>(f32(x), f32(y)) + vec2<f32>(0.5)) * ratio;
-    let f = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(cw), f32(ch)));
-    let f0 = floor(f);
-    let a = f - f0;
-    let x0 = i32(f0.x);
-    let y0 = i32(f0.y);
-    let j = array<u32, 4>(
-        clamp_xy(x0, y0, cw, ch),
-        clamp_xy(x0 + 1, y0, cw, ch),
-        clamp_xy(x0, y0 + 1, cw, ch),
-        clamp_xy(x0 + 1, y0 + 1, cw, ch),
-    );
-    let bil = vec4<f32>((1.0 - a.x) * (1.0 - a.y), a.x * (1.0 - a.y), (1.0 - a.x) * a.y, a.x * a.y);
-    var sum = vec2<f32>(0.0);
-    var total = 0.0;
-    var csum = 0.0;
-    var ctotal = 0.0;
-    for (var k = 0u; k < 4u; k++) {
-        let dc = coarse_guide[j[k]] - g;
-        let c = 1.0 / (1.0 + dc * dc * inv_c);
-        let wc = bil[k] * c * c + 1e-6;
-        let conf = coarse_confidence[j[k]];
-        let wf = wc * max(conf, 1e-3);
-        sum += wf * coarse_flow[j[k]];
-        total += wf;
-        csum += wc * conf;
-        ctotal += wc;
-    }
-    flow[i] = sum / (total * ratio);
-    confidence[i] = csum / ctotal;
+// One coarse pixel: flow, confidence, guide luma.
+fn coarse(x: i32, y: i32) -> vec4<f32> {
+    let j = clamp_xy(x, y, params.coarse_width, params.coarse_height);
+    return vec4<f32>(coarse_flow[j], coarse_confidence[j], coarse_guide[j]);
+}
+
+fn pick(d: i32, a0: vec4<f32>, a1: vec4<f32>, a2: vec4<f32>, a3: vec4<f32>) -> vec4<f32> {
+    return select(select(select(a0, a1, d == 1), a2, d == 2), a3, d == 3);
+}
+
+// Running sums: confidence-weighted flow (xy) and its weight (z); colour-weighted confidence
+// and its weight are in the second vector.
+struct Acc {
+    a: vec3<f32>,
+    c: vec2<f32>,
+}
+
+fn tap(acc: Acc, t: vec4<f32>, wb: f32, g: f32, inv_c: f32) -> Acc {
+    let dc = t.w - g;
+    let c = 1.0 / (1.0 + dc * dc * inv_c);
+    let wc = wb * c * c + 1e-6;
+    let wf = wc * max(t.z, 1e-3);
+    return Acc(acc.a + vec3<f32>(wf * t.xy, wf), acc.c + vec2<f32>(wc * t.z, wc));
 }
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let w = params.width;
     let x = id.x * 4u;
-    if x >= params.width || id.y >= params.height {
+    if x >= w || id.y >= params.height {
         return;
     }
-    let ratio = vec2<f32>(
-        f32(params.coarse_width) / f32(params.width),
-        f32(params.coarse_height) / f32(params.height),
-    );
+    let cw = params.coarse_width;
+    let ch = params.coarse_height;
+    let ratio = vec2<f32>(f32(cw) / f32(w), f32(ch) / f32(params.height));
     let inv_c = 1.0 / (2.0 * params.colour_sigma * params.colour_sigma);
-    let n = min(params.width - x, 4u);
-    for (var k = 0u; k < n; k++) {
-        one(x + k, id.y, ratio, inv_c);
+    let fy = clamp((f32(id.y) + 0.5) * ratio.y - 0.5, -1.0, f32(ch));
+    let y0 = i32(floor(fy));
+    let ay = fy - f32(y0);
+    let fx0 = clamp((f32(x) + 0.5) * ratio.x - 0.5, -1.0, f32(cw));
+    let c0 = i32(floor(fx0));
+    let t0 = coarse(c0, y0);
+    let t1 = coarse(c0 + 1, y0);
+    let t2 = coarse(c0 + 2, y0);
+    let t3 = coarse(c0 + 3, y0);
+    let b0 = coarse(c0, y0 + 1);
+    let b1 = coarse(c0 + 1, y0 + 1);
+    let b2 = coarse(c0 + 2, y0 + 1);
+    let b3 = coarse(c0 + 3, y0 + 1);
+    for (var k = 0u; k < 4u; k++) {
+        if x + k >= w {
+            break;
+        }
+        let i = id.y * w + x + k;
+        let g = guide[i];
+        let fx = clamp((f32(x + k) + 0.5) * ratio.x - 0.5, -1.0, f32(cw));
+        let cx = i32(floor(fx));
+        let ax = fx - f32(cx);
+        let d = cx - c0;
+        var acc = Acc(vec3<f32>(0.0), vec2<f32>(0.0));
+        acc = tap(acc, pick(d, t0, t1, t2, t3), (1.0 - ax) * (1.0 - ay), g, inv_c);
+        acc = tap(acc, pick(d + 1, t0, t1, t2, t3), ax * (1.0 - ay), g, inv_c);
+        acc = tap(acc, pick(d, b0, b1, b2, b3), (1.0 - ax) * ay, g, inv_c);
+        acc = tap(acc, pick(d + 1, b0, b1, b2, b3), ax * ay, g, inv_c);
+        flow[i] = acc.a.xy / (acc.a.z * ratio);
+        confidence[i] = acc.c.x / acc.c.y;
     }
 }

@@ -21,14 +21,27 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let x = i32(id.x * 4u);
     let y = i32(id.y);
-    let row = array<f32, 6>(at(x - 1, y), at(x, y), at(x + 1, y), at(x + 2, y), at(x + 3, y), at(x + 4, y));
-    let n = min(w - id.x * 4u, 4u);
+    let r0 = at(x - 1, y);
+    let r1 = at(x, y);
+    let r2 = at(x + 1, y);
+    let r3 = at(x + 2, y);
+    let r4 = at(x + 3, y);
+    let r5 = at(x + 4, y);
     let base = id.y * w + id.x * 4u;
-    for (var j = 0u; j < n; j++) {
-        let xj = x + i32(j);
-        let gx = 0.5 * (row[j + 2u] - row[j]);
-        let gy = 0.5 * (at(xj, y + 1) - at(xj, y - 1));
-        grad[base + j] = vec2<f32>(gx, gy);
-        products[base + j] = vec4<f32>(gx * gx, gx * gy, gy * gy, 0.0);
+    let n = min(w - id.x * 4u, 4u);
+    store(base, 0.5 * (r2 - r0), 0.5 * (at(x, y + 1) - at(x, y - 1)));
+    if n > 1u {
+        store(base + 1u, 0.5 * (r3 - r1), 0.5 * (at(x + 1, y + 1) - at(x + 1, y - 1)));
     }
+    if n > 2u {
+        store(base + 2u, 0.5 * (r4 - r2), 0.5 * (at(x + 2, y + 1) - at(x + 2, y - 1)));
+    }
+    if n > 3u {
+        store(base + 3u, 0.5 * (r5 - r3), 0.5 * (at(x + 3, y + 1) - at(x + 3, y - 1)));
+    }
+}
+
+fn store(i: u32, gx: f32, gy: f32) {
+    grad[i] = vec2<f32>(gx, gy);
+    products[i] = vec4<f32>(gx * gx, gx * gy, gy * gy, 0.0);
 }

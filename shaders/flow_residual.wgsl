@@ -9,7 +9,7 @@
 @group(0) @binding(2) var<storage, read> target_img: array<f32>;
 @group(0) @binding(3) var<storage, read> grad: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> flow: array<vec2<f32>>;
-@group(0) @binding(5) var<storage, read_write> mismatch: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read_write> mismatch: array<vec2<f32>>;
 
 fn sample_target(pos: vec2<f32>) -> f32 {
     let w = params.width;
@@ -34,7 +34,7 @@ fn one(x: u32, y: u32) {
     let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
     let it = sample_target(centre + flow[i]) - template_img[i];
     let g = grad[i];
-    mismatch[i] = vec4<f32>(g.x * it, g.y * it, 0.0, 0.0);
+    mismatch[i] = g * it;
 }
 
 @compute @workgroup_size(8, 8)

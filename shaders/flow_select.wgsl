@@ -12,21 +12,41 @@
 @group(0) @binding(3) var<storage, read> src: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read_write> dst: array<vec2<f32>>;
 
-fn sample_target(pos: vec2<f32>) -> f32 {
+fn tgt(x: i32, y: i32) -> f32 {
+    return target_img[clamp_xy(x, y, params.width, params.height)];
+}
+
+// The target at the five points of the cross around `s`, bilinear: all five share the same
+// fractional offset, so twelve loads serve them instead of twenty. Returns left, right, up,
+// down in a vector and the centre in `centre`.
+struct Cross {
+    arms: vec4<f32>,
+    centre: f32,
+}
+
+fn sample_cross(s: vec2<f32>) -> Cross {
     let w = params.width;
     let h = params.height;
-    let f = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
+    let f = clamp(s - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
     let f0 = floor(f);
     let a = f - f0;
-    let x0 = i32(f0.x);
-    let y0 = i32(f0.y);
-    let p00 = target_img[clamp_xy(x0, y0, w, h)];
-    let p10 = target_img[clamp_xy(x0 + 1, y0, w, h)];
-    let p01 = target_img[clamp_xy(x0, y0 + 1, w, h)];
-    let p11 = target_img[clamp_xy(x0 + 1, y0 + 1, w, h)];
-    let top = p00 + (p10 - p00) * a.x;
-    let bottom = p01 + (p11 - p01) * a.x;
-    return top + (bottom - top) * a.y;
+    let x = i32(f0.x);
+    let y = i32(f0.y);
+    // Rows y and y + 1 over columns x − 1 … x + 2; rows y − 1 and y + 2 over x, x + 1.
+    let r0 = vec4<f32>(tgt(x - 1, y), tgt(x, y), tgt(x + 1, y), tgt(x + 2, y));
+    let r1 = vec4<f32>(tgt(x - 1, y + 1), tgt(x, y + 1), tgt(x + 1, y + 1), tgt(x + 2, y + 1));
+    let up = vec2<f32>(tgt(x, y - 1), tgt(x + 1, y - 1));
+    let dn = vec2<f32>(tgt(x, y + 2), tgt(x + 1, y + 2));
+    // Horizontal interpolation of each row at the three column pairs.
+    let h0 = r0.xyz + (r0.yzw - r0.xyz) * a.x;
+    let h1 = r1.xyz + (r1.yzw - r1.xyz) * a.x;
+    let hu = up.x + (up.y - up.x) * a.x;
+    let hd = dn.x + (dn.y - dn.x) * a.x;
+    let v = h0 + (h1 - h0) * a.y;
+    return Cross(
+        vec4<f32>(v.x, v.z, hu + (h0.y - hu) * a.y, h1.y + (hd - h1.y) * a.y),
+        v.y,
+    );
 }
 
 @compute @workgroup_size(8, 8)
@@ -74,13 +94,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let f = src[clamp_xy(q.x, q.y, w, h)];
         let s = p + f;
-        let e = vec4<f32>(
-            sample_target(s - vec2<f32>(1.0, 0.0)) - tl,
-            sample_target(s + vec2<f32>(1.0, 0.0)) - tr,
-            sample_target(s - vec2<f32>(0.0, 1.0)) - tu,
-            sample_target(s + vec2<f32>(0.0, 1.0)) - td,
-        );
-        let e0 = sample_target(s) - tc;
+        let cross = sample_cross(s);
+        let e = cross.arms - vec4<f32>(tl, tr, tu, td);
+        let e0 = cross.centre - tc;
         let cost = abs(e0) + dot(wt, abs(e));
         // Strictly cheaper only, so that ties keep the pixel's own flow.
         if cost < best_cost {

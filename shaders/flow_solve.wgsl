@@ -7,11 +7,11 @@
 
 @group(0) @binding(0) var<uniform> params: FlowLevelParams;
 @group(0) @binding(1) var<storage, read> tensor: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> mismatch_h: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> mismatch_h: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> flow: array<vec2<f32>>;
 
 fn at(x: i32, y: i32) -> vec2<f32> {
-    return mismatch_h[clamp_xy(x, y, params.width, params.height)].xy;
+    return mismatch_h[clamp_xy(x, y, params.width, params.height)];
 }
 
 fn update(i: u32, b: vec2<f32>) {

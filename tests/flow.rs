@@ -118,7 +118,8 @@ fn two_layer_scene_accuracy_floor() {
         "two layers 160x120: AEPE {:.3} px, outliers {:.4}",
         e.aepe, e.outlier_rate
     );
-    assert!(e.aepe < 0.5, "AEPE {}", e.aepe);
+    // Measured 0.11 px with the defaults (LK at half resolution, candidate selection, fill).
+    assert!(e.aepe < 0.25, "AEPE {}", e.aepe);
     assert!(e.outlier_rate < 0.05, "outliers {}", e.outlier_rate);
     // Backward flow of this scene: the negated layer motions.
     let mean_bu: f32 =
@@ -205,4 +206,83 @@ fn bad_inputs_are_errors() {
         ..FlowParams::default()
     };
     assert!(r.flow(&a, &a, &bad).is_err());
+}
+
+#[test]
+fn record_into_matches_host_wrapper() {
+    use closeup::flow::{FlowPasses, FlowTargets};
+    let r = common::renderer();
+    let (a, b, _, _) = two_layers(96, 72);
+    let params = FlowParams::default();
+    let host = r.flow(&a, &b, &params).unwrap();
+    let gpu = r.gpu();
+    let (w, h) = (a.width, a.height);
+    let n = (w * h) as u64;
+    let luma_a = gpu.storage_buffer_init("test luma A", &a.luma());
+    let luma_b = gpu.storage_buffer_init("test luma B", &b.luma());
+    let bufs = [
+        gpu.storage_buffer("test forward", n * 8),
+        gpu.storage_buffer("test backward", n * 8),
+        gpu.storage_buffer("test confidence forward", n * 4),
+        gpu.storage_buffer("test confidence backward", n * 4),
+    ];
+    let targets = FlowTargets {
+        forward: &bufs[0],
+        backward: &bufs[1],
+        confidence_forward: &bufs[2],
+        confidence_backward: &bufs[3],
+    };
+    let passes = r.pass_set::<FlowPasses>().unwrap();
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    passes
+        .record_into(
+            gpu,
+            &mut encoder,
+            &luma_a,
+            &luma_b,
+            w,
+            h,
+            &params,
+            None,
+            &targets,
+        )
+        .unwrap();
+    gpu.queue.submit([encoder.finish()]);
+    let fwd: Vec<[f32; 2]> = gpu.read_buffer(&bufs[0]).unwrap();
+    let bwd: Vec<[f32; 2]> = gpu.read_buffer(&bufs[1]).unwrap();
+    let conf: Vec<f32> = gpu.read_buffer(&bufs[2]).unwrap();
+    let bits = |v: &[[f32; 2]]| -> Vec<u32> {
+        v.iter()
+            .flat_map(|f| [f[0].to_bits(), f[1].to_bits()])
+            .collect()
+    };
+    assert_eq!(bits(&fwd), bits(&host.forward.vectors));
+    assert_eq!(bits(&bwd), bits(&host.backward.vectors));
+    assert_eq!(
+        conf.iter().map(|c| c.to_bits()).collect::<Vec<_>>(),
+        host.confidence_forward
+            .iter()
+            .map(|c| c.to_bits())
+            .collect::<Vec<_>>()
+    );
+    // Buffers too small for the size are an error, not a GPU validation failure.
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    let e = passes
+        .record_into(
+            gpu,
+            &mut encoder,
+            &luma_a,
+            &luma_b,
+            w + 8,
+            h,
+            &params,
+            None,
+            &targets,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("too small"), "{e}");
 }

@@ -22,7 +22,11 @@ pub struct FlowParamArgs {
     /// Finest level LK runs at (0 = full resolution; 1 = half, faster).
     #[arg(long, default_value_t = FlowParams::default().finest_level)]
     pub flow_finest_level: u32,
-    /// LK window radius in pixels.
+    /// LK also stops at the first level with at most this many pixels (0 = no limit), so the
+    /// cost does not grow with the image.
+    #[arg(long, default_value_t = FlowParams::default().max_work_pixels)]
+    pub flow_max_work_pixels: u32,
+    /// LK window radius in pixels (1..=4).
     #[arg(long, default_value_t = FlowParams::default().window_radius)]
     pub flow_window_radius: u32,
     /// LK window Gaussian sigma in pixels.
@@ -64,6 +68,7 @@ impl FlowParamArgs {
             levels: self.flow_levels,
             min_level_side: self.flow_min_side,
             finest_level: self.flow_finest_level,
+            max_work_pixels: self.flow_max_work_pixels,
             window_radius: self.flow_window_radius,
             window_sigma: self.flow_window_sigma,
             iterations: self.flow_iterations,

@@ -1,12 +1,18 @@
 //! Bidirectional pyramid Lucas–Kanade optical flow on the GPU (DESIGN §2.3), dense and sparse.
 //!
-//! Dense: Gaussian pyramids of both lumas; per level, coarse to fine, for A→B and B→A: template
-//! gradients, Gaussian-windowed structure tensor (separable), `iterations` warp-and-solve steps
-//! (per-pixel mismatch, separable window sum, regularised 2×2 solve), a 3×3 median, and the ×2
-//! upsampling to the next level. Then a forward–backward check gives a confidence map and an
-//! occlusion mask, and a confidence-weighted joint-bilateral filter guided by the image colour
-//! replaces unreliable flow. Everything is recorded into one encoder and submitted once; the only
-//! readback is of the results.
+//! Dense ([`FlowPasses::record_into`]): exposure normalisation of both lumas (mean/std, on the
+//! GPU), Gaussian pyramids; then per level, coarse to fine down to the finest LK level (half
+//! resolution by default, coarser for large images, see [`FlowParams::max_work_pixels`]), for
+//! A→B and B→A: the coarser flow upsampled, template gradients, Gaussian-windowed structure
+//! tensor (separable), warp-and-solve iterations (per-pixel mismatch, separable window sum,
+//! regularised 2×2 solve), candidate selection (each pixel tries its neighbours' flows by a small
+//! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check
+//! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
+//! flow. One edge-aware (luma-guided, confidence-weighted) upsampling pass brings flow and
+//! confidence to full resolution. Window sums, fill and upsampling produce four pixels per
+//! invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
+//! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
+//! read back).
 
 pub mod reference;
 mod sparse;
@@ -75,24 +81,24 @@ pub struct FlowParams {
 impl Default for FlowParams {
     fn default() -> Self {
         Self {
-            levels: 8,
-            min_level_side: 16,
+            levels: 9,
+            min_level_side: 8,
             finest_level: 1,
-            max_work_pixels: 0,
+            max_work_pixels: 80_000,
             window_radius: 4,
             window_sigma: 2.0,
-            iterations: 4,
-            coarse_extra_iterations: 2,
-            regularisation: 1e-4,
+            iterations: 2,
+            coarse_extra_iterations: 6,
+            regularisation: 5e-5,
             max_step: 2.0,
-            select_offset: 2,
-            refine_iterations: 2,
+            select_offset: 12,
+            refine_iterations: 0,
             fb_threshold: 1.0,
             smoothing_iterations: 3,
             finest_smoothing_iterations: 1,
             smoothing_radius: 3,
             smoothing_sigma: 2.0,
-            colour_sigma: 0.06,
+            colour_sigma: 0.04,
             texture_threshold: 2e-5,
             normalise: Normalise::MeanStd,
         }
@@ -161,6 +167,7 @@ pub struct FlowPasses {
     gradients: wgpu::ComputePipeline,
     blur_h: wgpu::ComputePipeline,
     blur_v: wgpu::ComputePipeline,
+    mismatch_h: wgpu::ComputePipeline,
     residual: wgpu::ComputePipeline,
     solve: wgpu::ComputePipeline,
     select: wgpu::ComputePipeline,
@@ -169,6 +176,8 @@ pub struct FlowPasses {
     fill_h: wgpu::ComputePipeline,
     fill_v: wgpu::ComputePipeline,
     final_up: wgpu::ComputePipeline,
+    normalise_partial: wgpu::ComputePipeline,
+    normalise_apply: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     host: Mutex<Option<HostIo>>,
@@ -184,6 +193,7 @@ impl PassSet for FlowPasses {
             gradients: gpu.compute_pipeline("flow_gradients", "main")?,
             blur_h: gpu.compute_pipeline("flow_window_blur", "horizontal")?,
             blur_v: gpu.compute_pipeline("flow_window_blur", "vertical")?,
+            mismatch_h: gpu.compute_pipeline("flow_mismatch_blur", "main")?,
             residual: gpu.compute_pipeline("flow_residual", "main")?,
             solve: gpu.compute_pipeline("flow_solve", "main")?,
             select: gpu.compute_pipeline("flow_select", "main")?,
@@ -192,6 +202,8 @@ impl PassSet for FlowPasses {
             fill_h: gpu.compute_pipeline("flow_fill", "horizontal")?,
             fill_v: gpu.compute_pipeline("flow_fill", "vertical")?,
             final_up: gpu.compute_pipeline("flow_final", "main")?,
+            normalise_partial: gpu.compute_pipeline("flow_normalise", "partial")?,
+            normalise_apply: gpu.compute_pipeline("flow_normalise", "apply")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             host: Mutex::new(None),
@@ -260,6 +272,8 @@ struct FlowResources {
     pyramids: [Pyramid; 2],
     params: Vec<wgpu::Buffer>,
     dirs: [Direction; 2],
+    /// Per-block sums of the exposure normalisation, one buffer per image.
+    partials: [wgpu::Buffer; 2],
 }
 
 /// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
@@ -315,9 +329,7 @@ impl FlowPasses {
                 .map(|l| gpu.storage_buffer(&format!("flow {name} level {l}"), level_px(l) * 8))
                 .collect();
             let flow_alt: Vec<wgpu::Buffer> = (0..n)
-                .map(|l| {
-                    gpu.storage_buffer(&format!("flow {name} level {l} alt"), level_px(l) * 8)
-                })
+                .map(|l| gpu.storage_buffer(&format!("flow {name} level {l} alt"), level_px(l) * 8))
                 .collect();
             let mut levels: Vec<Option<LevelBinds>> = (0..n).map(|_| None).collect();
             let mut previous_final: Option<&wgpu::Buffer> = None;
@@ -353,7 +365,7 @@ impl FlowPasses {
                     ),
                     mismatch_h: gpu.bind_buffers(
                         &label("mismatch h"),
-                        &self.blur_h,
+                        &self.mismatch_h,
                         &[p, &scratch, &tmp],
                     ),
                     solve: gpu.bind_buffers(
@@ -457,12 +469,18 @@ impl FlowPasses {
                 dirs[d].levels[l].as_mut().expect("visited").fb_check = Some(bg);
             }
         }
+        let blocks = (px(sizes[0]).div_ceil(NORMALISE_BLOCK)).max(1);
+        let partials = [
+            gpu.storage_buffer("flow normalise A", blocks * 8),
+            gpu.storage_buffer("flow normalise B", blocks * 8),
+        ];
         FlowResources {
             sizes,
             order,
             pyramids,
             params,
             dirs,
+            partials,
         }
     }
 
@@ -521,12 +539,11 @@ impl FlowPasses {
         mut timer: Option<&mut Timer>,
     ) {
         let sizes = &res.sizes;
-        let dispatch =
-            |pass: &mut wgpu::ComputePass<'_>, pipeline, bg, (gx, gy): (u32, u32)| {
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, bg, &[]);
-                pass.dispatch_workgroups(gx, gy, 1);
-            };
+        let dispatch = |pass: &mut wgpu::ComputePass<'_>, pipeline, bg, (gx, gy): (u32, u32)| {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bg, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        };
         // Workgroup counts: per pixel, four pixels along a row, four pixels down a column.
         let px = |(w, h): (u32, u32)| (groups(w, 8), groups(h, 8));
         let row4 = |(w, h): (u32, u32)| (groups(w.div_ceil(4), 8), groups(h, 8));
@@ -564,7 +581,9 @@ impl FlowPasses {
                 params.iterations + params.coarse_extra_iterations
             };
             let smoothing = if l == finest {
-                params.smoothing_iterations.min(params.finest_smoothing_iterations)
+                params
+                    .smoothing_iterations
+                    .min(params.finest_smoothing_iterations)
             } else {
                 params.smoothing_iterations
             };
@@ -585,15 +604,13 @@ impl FlowPasses {
                     dispatch(&mut pass, &self.blur_h, &lk.tensor_h, row4(size));
                     dispatch(&mut pass, &self.blur_v, &lk.tensor_v, col4(size));
                 }
-                for _ in 0..iterations {
-                    let mut pass = pass!("flow lk residual");
-                    dispatch(&mut pass, &self.residual, &lk.residual, row4(size));
-                    drop(pass);
-                    let mut pass = pass!("flow lk window");
-                    dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, row4(size));
-                    drop(pass);
-                    let mut pass = pass!("flow lk solve");
-                    dispatch(&mut pass, &self.solve, &lk.solve, col4(size));
+                {
+                    let mut pass = pass!("flow lk");
+                    for _ in 0..iterations {
+                        dispatch(&mut pass, &self.residual, &lk.residual, row4(size));
+                        dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
+                        dispatch(&mut pass, &self.solve, &lk.solve, col4(size));
+                    }
                 }
                 if let Some([select, residual, solve]) = &lk.select {
                     let mut pass = pass!("flow select");
@@ -602,7 +619,7 @@ impl FlowPasses {
                     let mut pass = pass!("flow lk refine");
                     for _ in 0..params.refine_iterations {
                         dispatch(&mut pass, &self.residual, residual, row4(size));
-                        dispatch(&mut pass, &self.blur_h, &lk.mismatch_h, row4(size));
+                        dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
                         dispatch(&mut pass, &self.solve, solve, col4(size));
                     }
                 }
@@ -712,8 +729,50 @@ impl FlowPasses {
         }
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
         let res = self.resources(gpu, &mut pool, width, height, params);
-        encoder.copy_buffer_to_buffer(luma_a, 0, &res.pyramids[0].levels[0].buffer, 0, n * 4);
-        encoder.copy_buffer_to_buffer(luma_b, 0, &res.pyramids[1].levels[0].buffer, 0, n * 4);
+        let mut timer = timer;
+        let lumas = [luma_a, luma_b];
+        match params.normalise {
+            Normalise::MeanStd => {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("flow normalise"),
+                    timestamp_writes: timer
+                        .as_deref_mut()
+                        .and_then(|t| t.pass_writes("flow normalise")),
+                });
+                let blocks = n.div_ceil(NORMALISE_BLOCK) as u32;
+                for ((luma, partials), pyramid) in
+                    lumas.iter().zip(&res.partials).zip(&res.pyramids)
+                {
+                    let partial = gpu.bind_buffers(
+                        "flow normalise partial",
+                        &self.normalise_partial,
+                        &[&res.params[0], luma, partials],
+                    );
+                    let apply = gpu.bind_buffers(
+                        "flow normalise apply",
+                        &self.normalise_apply,
+                        &[&res.params[0], luma, partials, &pyramid.levels[0].buffer],
+                    );
+                    pass.set_pipeline(&self.normalise_partial);
+                    pass.set_bind_group(0, &partial, &[]);
+                    pass.dispatch_workgroups(blocks, 1, 1);
+                    pass.set_pipeline(&self.normalise_apply);
+                    pass.set_bind_group(0, &apply, &[]);
+                    pass.dispatch_workgroups(blocks, 1, 1);
+                }
+            }
+            Normalise::Off => {
+                for (luma, pyramid) in lumas.iter().zip(&res.pyramids) {
+                    let dst = &pyramid.levels[0].buffer;
+                    encoder.copy_buffer_to_buffer(luma, 0, dst, 0, n * 4);
+                }
+            }
+            Normalise::Histogram => {
+                return Err(Error::Invalid(
+                    "flow: histogram equalisation runs on the host only (Renderer::flow)".into(),
+                ))
+            }
+        }
         self.record(encoder, res, params, timer);
         let flows = [targets.forward, targets.backward];
         let confs = [targets.confidence_forward, targets.confidence_backward];
@@ -739,6 +798,9 @@ fn effective_finest(params: &FlowParams, width: u32, height: u32, min_side: u32)
     }
     finest as u32
 }
+
+/// Pixels summed (and mapped) by one workgroup of flow_normalise (256 invocations × 64).
+const NORMALISE_BLOCK: u64 = 16384;
 
 /// The full-resolution flow and confidence of a direction.
 fn output_buffers(dir: &Direction) -> (&wgpu::Buffer, &wgpu::Buffer) {
@@ -834,10 +896,17 @@ impl Renderer {
         let gpu = self.gpu();
         gpu.check_size(width, height, 16)?;
         let passes = self.pass_set::<FlowPasses>()?;
-        let (luma_a, luma_b) = match params.normalise {
-            Normalise::Off => (luma_a.to_vec(), luma_b.to_vec()),
-            Normalise::MeanStd => (standardise(luma_a), standardise(luma_b)),
-            Normalise::Histogram => (equalise(luma_a), equalise(luma_b)),
+        // Mean/std normalisation runs on the GPU inside `record_into`; equalisation only here.
+        let (luma_a, luma_b, params) = match params.normalise {
+            Normalise::Histogram => (
+                equalise(luma_a),
+                equalise(luma_b),
+                &FlowParams {
+                    normalise: Normalise::Off,
+                    ..params.clone()
+                },
+            ),
+            _ => (luma_a.to_vec(), luma_b.to_vec(), params),
         };
         let mut host = passes.host.lock().unwrap_or_else(|p| p.into_inner());
         if host.as_ref().map(|h| h.size) != Some((width, height)) {
@@ -926,7 +995,7 @@ impl HostIo {
                 gpu.storage_buffer("flow confidence forward", n * 4),
                 gpu.storage_buffer("flow confidence backward", n * 4),
             ],
-            timer: Timer::new(gpu, 256),
+            timer: Timer::new(gpu, 512),
         }
     }
 }

@@ -4,7 +4,9 @@
 use crate::error::{Error, Result};
 use crate::gpu::{groups, Gpu, GpuError};
 use crate::gpu_data::FlowLevelParams;
-use crate::passes::pyramid::level_sizes;
+use std::sync::Mutex;
+
+use crate::passes::pyramid::{level_sizes, Pyramid};
 use crate::render::Renderer;
 use crate::types::Image;
 
@@ -30,12 +32,18 @@ pub struct TrackedPoint {
 
 pub(super) struct SparsePasses {
     track: wgpu::ComputePipeline,
+    /// Pyramids of the last size tracked (registration tracks many pairs of one size).
+    pyramids: Mutex<Option<PooledPyramids>>,
 }
+
+/// Level sizes and the two pyramids of that size.
+type PooledPyramids = (Vec<(u32, u32)>, [Pyramid; 2]);
 
 impl SparsePasses {
     pub(super) fn new(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
         Ok(Self {
             track: gpu.compute_pipeline("flow_track_points", "main")?,
+            pyramids: Mutex::new(None),
         })
     }
 }
@@ -72,10 +80,19 @@ impl Renderer {
         let passes = self.pass_set::<FlowPasses>()?;
         let (w, h) = (a.width, a.height);
         let sizes = level_sizes(w, h, params.min_level_side.max(4), params.levels);
-        let pyramids = [
-            passes.pyramid.allocate(gpu, "track pyramid A", &sizes),
-            passes.pyramid.allocate(gpu, "track pyramid B", &sizes),
-        ];
+        let mut pool = passes
+            .sparse
+            .pyramids
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
+        if pool.as_ref().map(|(s, _)| s) != Some(&sizes) {
+            let pyramids = [
+                passes.pyramid.allocate(gpu, "track pyramid A", &sizes),
+                passes.pyramid.allocate(gpu, "track pyramid B", &sizes),
+            ];
+            *pool = Some((sizes.clone(), pyramids));
+        }
+        let pyramids = &pool.as_ref().expect("just made").1;
         gpu.queue.write_buffer(
             &pyramids[0].levels[0].buffer,
             0,

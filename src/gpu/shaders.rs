@@ -31,6 +31,14 @@ pub const PASSES: &[(&str, &str)] = &[
     ("flow_select", include_str!("../../shaders/flow_select.wgsl")),
     ("flow_final", include_str!("../../shaders/flow_final.wgsl")),
     (
+        "flow_normalise",
+        include_str!("../../shaders/flow_normalise.wgsl"),
+    ),
+    (
+        "flow_mismatch_blur",
+        include_str!("../../shaders/flow_mismatch_blur.wgsl"),
+    ),
+    (
         "flow_fb_check",
         include_str!("../../shaders/flow_fb_check.wgsl"),
     ),
@@ -68,6 +76,10 @@ pub const PASSES: &[(&str, &str)] = &[
         "splat_accumulate",
         include_str!("../../shaders/splat_accumulate.wgsl"),
     ),
+    (
+        "splat_sample",
+        include_str!("../../shaders/splat_sample.wgsl"),
+    ),
     ("fuse_views", include_str!("../../shaders/fuse_views.wgsl")),
     (
         "fuse_colour_transfer",
@@ -75,6 +87,10 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("holes_down", include_str!("../../shaders/holes_down.wgsl")),
     ("holes_up", include_str!("../../shaders/holes_up.wgsl")),
+    (
+        "holes_sample",
+        include_str!("../../shaders/holes_sample.wgsl"),
+    ),
     (
         "zoom_flow_direction",
         include_str!("../../shaders/zoom_flow_direction.wgsl"),
