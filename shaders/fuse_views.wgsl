@@ -1,5 +1,4 @@
-// Fusion of the two splatted images at one target pixel: each image's colour (normalised splat
-// sums in target mode, the backward-warped sample in view mode) weighted
+// Fusion of the two splatted images at one target pixel: each image's normalised colour weighted
 // by its fusion weight ((1 − t) for A, t for B) × coverage × confidence. Writes the colour and,
 // for the hole filling, (coverage, parallax of the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
@@ -43,23 +42,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let inv = 1.0 / f32(wsum);
-        var c: vec4<f32>;
-        if params.target_mode == 0u {
-            // View mode: the backward-warped colour written by splat_sample.wgsl.
-            c = vec4<f32>(
-                bitcast<f32>(accum[base + 0u]),
-                bitcast<f32>(accum[base + 1u]),
-                bitcast<f32>(accum[base + 2u]),
-                bitcast<f32>(accum[base + 3u])
-            );
-        } else {
-            c = vec4<f32>(
-                f32(accum[base + 0u]),
-                f32(accum[base + 1u]),
-                f32(accum[base + 2u]),
-                f32(accum[base + 3u])
-            ) * inv;
-        }
+        let c = vec4<f32>(
+            f32(accum[base + 0u]),
+            f32(accum[base + 1u]),
+            f32(accum[base + 2u]),
+            f32(accum[base + 3u])
+        ) * inv;
         let conf = f32(accum[base + 4u]) * inv;
         let cov = min(f32(wsum) / ACCUM_SCALE, 1.0);
         let fw = select(params.weight_b, params.weight_a, k == 0u) * cov * max(conf, CONF_FLOOR);
@@ -76,14 +64,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         parallax = f32(key_parallax_q(winner)) / PARALLAX_STEPS;
     }
     let both = min(covs[0], covs[1]);
-    let view_mode = params.target_mode == 0u;
-    // View mode: splat_sample.wgsl wrote the colour transfer's B − A (from the two samples of
-    // each visible surface), and the colours of visible surfaces already blend both images.
-    let visible = view_mode && (winner & KEY_VISIBLE) != 0u;
-    if !view_mode && both > 0.0 {
+    if both > 0.0 {
         diff_out[i] = colours[1] - colours[0];
         diff_aux_out[i] = vec2<f32>(both, parallax);
-    } else if !view_mode {
+    } else {
         diff_out[i] = vec4<f32>(0.0);
         diff_aux_out[i] = vec2<f32>(0.0, 0.0);
     }
@@ -92,7 +76,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         aux_out[i] = vec2<f32>(coverage, parallax);
         // Only one-sided pixels: where both images see the surface, the confidence-weighted
         // blend is what the fusion wants.
-        transfer_out[i] = select(0.0, params.weight_b - fws[1] / total, both == 0.0 && !visible);
+        transfer_out[i] = select(0.0, params.weight_b - fws[1] / total, both == 0.0);
     } else {
         colour_out[i] = vec4<f32>(0.0);
         aux_out[i] = vec2<f32>(0.0, 0.0);

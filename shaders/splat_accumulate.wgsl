@@ -1,9 +1,6 @@
 // Second splat pass: every splat whose key passes the depth test against the pixel's winner adds
-// into its image's fixed-point accumulators with integer atomics, so the sums (and the output)
-// do not depend on the order of the threads. In view mode it splats the flow (flow·weight as
-// i32, confidence·weight, weight): the colours are then backward-warped with the projected
-// flow (splat_sample.wgsl), one bilinear interpolation instead of two. In target mode it splats
-// colour·weight.
+// colour·weight, confidence·weight and weight into its image's fixed-point accumulators with
+// integer atomics, so the sums (and the output) do not depend on the order of the threads.
 // In target mode (close-up) each source pixel is splatted as sub-samples spread over its
 // magnified footprint, each with the source colour sampled bilinearly at its offset, so a
 // magnified surface is resampled instead of breaking into isolated dots.
@@ -20,34 +17,6 @@
 @group(0) @binding(7) var<storage, read_write> accum: array<atomic<u32>>;
 // Target mode only: per source pixel of A then B, (target x, target y, magnification, unused).
 @group(0) @binding(8) var<storage, read> targets: array<vec4<f32>>;
-
-// View mode: the source pixel's flow to the other image, weighted, into slots 0 and 1.
-fn accumulate_flow(pos: vec2<f32>, flow: vec2<f32>, key: u32, image: u32) {
-    let w = params.width;
-    let h = params.height;
-    if !on_canvas(pos, w, h) {
-        return;
-    }
-    let conf = key_confidence(key);
-    let fp = footprint(pos);
-    for (var k = 0u; k < 4u; k++) {
-        let j = footprint_index(fp, k, w, h);
-        let wt = footprint_weight(fp, k);
-        if j < 0 || wt <= 0.0 {
-            continue;
-        }
-        if !key_passes(key, depth[u32(j)], params.tol_abs, params.tol_rel) {
-            continue;
-        }
-        let base = u32(j) * ACCUM_STRIDE + image * 6u;
-        let s = wt * ACCUM_SCALE;
-        let fs = wt * FLOW_SCALE;
-        atomicAdd(&accum[base + 0u], bitcast<u32>(i32(round(flow.x * fs))));
-        atomicAdd(&accum[base + 1u], bitcast<u32>(i32(round(flow.y * fs))));
-        atomicAdd(&accum[base + 4u], u32(round(conf * s)));
-        atomicAdd(&accum[base + 5u], u32(round(s)));
-    }
-}
 
 fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
     let w = params.width;
@@ -148,10 +117,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
     if id.z == 0u {
-        let f = flow_ab[i];
-        accumulate_flow(pos + params.scale_a * f, f, key, 0u);
+        pos += params.scale_a * flow_ab[i];
     } else {
-        let f = flow_ba[i];
-        accumulate_flow(pos + params.scale_b * f, f, key, 1u);
+        pos += params.scale_b * flow_ba[i];
     }
+    accumulate(pos, colour, key, id.z);
 }

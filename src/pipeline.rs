@@ -49,7 +49,12 @@ pub struct PreparedPair {
 
 impl Renderer {
     /// Registration, colour correction and flow both ways for one pair.
-    pub fn prepare_pair(&self, a: &Image, b: &Image, options: &PipelineOptions) -> Result<PreparedPair> {
+    pub fn prepare_pair(
+        &self,
+        a: &Image,
+        b: &Image,
+        options: &PipelineOptions,
+    ) -> Result<PreparedPair> {
         if (a.width, a.height) != (b.width, b.height) {
             return Err(Error::Invalid(format!(
                 "the images differ in size: {}x{} and {}x{}",
@@ -74,7 +79,12 @@ impl Renderer {
         };
         let (flow_a, flow_b) = if options.colour.for_flow() {
             let corrected = self.colour_correct(a, &b_registered, options.colour_target)?;
-            warnings.extend(corrected.fallbacks().into_iter().map(|f| format!("colour: {f}")));
+            warnings.extend(
+                corrected
+                    .fallbacks()
+                    .into_iter()
+                    .map(|f| format!("colour: {f}")),
+            );
             (corrected.corrected_a, corrected.corrected_b)
         } else {
             (a.clone(), b_registered.clone())
@@ -96,8 +106,14 @@ impl Renderer {
 
     /// Views at every t of a prepared pair, framed as the camera at t (registration undone
     /// progressively, so t = 0 frames as A and t = 1 as B).
-    pub fn views_of_pair(&self, pair: &PreparedPair, ts: &[f32], options: &PipelineOptions) -> Result<Vec<Image>> {
-        self.views_of_pair_timed(pair, ts, options).map(|(views, _)| views)
+    pub fn views_of_pair(
+        &self,
+        pair: &PreparedPair,
+        ts: &[f32],
+        options: &PipelineOptions,
+    ) -> Result<Vec<Image>> {
+        self.views_of_pair_timed(pair, ts, options)
+            .map(|(views, _)| views)
     }
 
     /// [`Renderer::views_of_pair`] with the GPU time of each view-synthesis stage.

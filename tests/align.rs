@@ -191,7 +191,12 @@ fn exposure_scene_colour_and_flow() {
     // 0.228 at 640x480 on lavapipe: the 3-section curve leaves a structured tonal residual that
     // an exact undo of the exposure does not, 0.230). These are regression guards below what is
     // measured: the correction must keep helping the flow, and not fall further behind layers.
-    assert!(e_exp.aepe < e_raw.aepe, "{} vs uncorrected {}", e_exp.aepe, e_raw.aepe);
+    assert!(
+        e_exp.aepe < e_raw.aepe,
+        "{} vs uncorrected {}",
+        e_exp.aepe,
+        e_raw.aepe
+    );
     assert!(
         e_exp.aepe <= 2.0 * e_l.aepe,
         "{} vs {}",

@@ -55,7 +55,9 @@ fn pipeline_views_of_a_scene_are_golden() {
     let scene = closeup::scene::render_scene("layers", 160, 120).unwrap();
     let (a, b) = (&scene.views[0], scene.views.last().unwrap());
     let options = closeup::pipeline::PipelineOptions::for_video();
-    let views = r.synthesize_views(a, b, &[0.25, 0.5, 0.75], &options).unwrap();
+    let views = r
+        .synthesize_views(a, b, &[0.25, 0.5, 0.75], &options)
+        .unwrap();
     for (t, view) in [0.25, 0.5, 0.75].iter().zip(&views) {
         common::golden::check(&format!("views_layers_160x120_t{t}"), view, 1);
     }

@@ -79,7 +79,10 @@ fn factor_n_gives_n_times_k_minus_1_plus_1_frames_in_order() {
     let input = dir("seq_parity_in");
     make_frames(&input, &[0.0, 0.2, 0.4, 0.6, 0.8]);
     let frames = numbered_frames(&input).unwrap();
-    assert!(frames[2].ends_with("in_10.png"), "numeric order: {frames:?}");
+    assert!(
+        frames[2].ends_with("in_10.png"),
+        "numeric order: {frames:?}"
+    );
     let out = dir("seq_parity_out");
     let summary = run_sequence(
         &Input::Frames(frames),
@@ -167,13 +170,22 @@ fn existing_outputs_are_kept_unless_overwrite() {
         &mut interp,
     )
     .unwrap();
-    assert_eq!(interp.calls, 1, "only the pair with a missing frame is redone");
+    assert_eq!(
+        interp.calls, 1,
+        "only the pair with a missing frame is redone"
+    );
     assert_eq!(s.pairs_skipped_existing, 2);
     assert_eq!(listing(&out).len(), 7);
     let mut opts = options(2);
     opts.overwrite = true;
     let mut interp = fade();
-    run_sequence(&Input::Frames(frames), &Output::Folder(out), &opts, &mut interp).unwrap();
+    run_sequence(
+        &Input::Frames(frames),
+        &Output::Folder(out),
+        &opts,
+        &mut interp,
+    )
+    .unwrap();
     assert_eq!(interp.calls, 3);
 }
 
@@ -203,7 +215,10 @@ fn cuts_are_held_or_blended_and_reported() {
             CutPolicy::Hold => 0.2,
             CutPolicy::Blend => 0.55,
         };
-        assert!((mid.pixels[0][0] - expected).abs() < 1.5 / 255.0, "{policy:?}");
+        assert!(
+            (mid.pixels[0][0] - expected).abs() < 1.5 / 255.0,
+            "{policy:?}"
+        );
     }
 }
 
@@ -219,7 +234,6 @@ fn frames_of_different_sizes_are_an_error() {
         &options(2),
         &mut fade(),
     )
-    .err()
-    .expect("sizes differ");
+    .expect_err("sizes differ");
     assert!(err.to_string().contains("20x16"), "{err}");
 }

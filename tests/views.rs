@@ -282,6 +282,3 @@ fn interpolate_rejects_bad_input() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(written.is_empty(), "wrote {written:?}");
 }
-
-
-

@@ -26,50 +26,8 @@ struct ViewPassParams {
 // Fixed-point scale of the colour·weight accumulators: 2^14 leaves room for 2^18 full-weight
 // splats of one image on one pixel before a u32 overflows.
 const ACCUM_SCALE: f32 = 16384.0;
-// u32s per target pixel: per image r, g, b, a, confidence, weight. In view mode (flow splatting)
-// slots 0 and 1 hold the flow·weight sums as two's-complement i32 (a wrapping u32 atomicAdd is
-// the same integer sum), and the sample pass overwrites slots 0..3 with the backward-warped colour
-// (f32 bits).
+// u32s per target pixel: per image r, g, b, a, confidence, weight.
 const ACCUM_STRIDE: u32 = 12u;
-// Fixed-point scale of the flow·weight sums: 1/1024 px per full-weight splat, and room for
-// |flow| · Σ weight up to 2^21 px before an i32 overflows.
-const FLOW_SCALE: f32 = 1024.0;
-
-// Bilinear weights and the four clamped indices of a sample at continuous position `pos`.
-struct Bilinear {
-    i00: u32,
-    i10: u32,
-    i01: u32,
-    i11: u32,
-    a: vec2<f32>,
-}
-
-fn bilinear(pos: vec2<f32>, w: u32, h: u32) -> Bilinear {
-    // Clamped first so the float-to-int conversion cannot overflow on a wild flow.
-    let s = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
-    let s0 = floor(s);
-    let x0 = i32(s0.x);
-    let y0 = i32(s0.y);
-    let wi = i32(w);
-    let hi = i32(h);
-    let cx0 = clamp(x0, 0, wi - 1);
-    let cx1 = clamp(x0 + 1, 0, wi - 1);
-    let cy0 = clamp(y0, 0, hi - 1);
-    let cy1 = clamp(y0 + 1, 0, hi - 1);
-    return Bilinear(
-        u32(cy0) * w + u32(cx0),
-        u32(cy0) * w + u32(cx1),
-        u32(cy1) * w + u32(cx0),
-        u32(cy1) * w + u32(cx1),
-        s - s0
-    );
-}
-
-fn bilinear_mix(b: Bilinear, c00: vec4<f32>, c10: vec4<f32>, c01: vec4<f32>, c11: vec4<f32>) -> vec4<f32> {
-    let top = c00 + (c10 - c00) * b.a.x;
-    let bottom = c01 + (c11 - c01) * b.a.x;
-    return top + (bottom - top) * b.a.y;
-}
 // Depth key: bit 31 = visible in the other image, bits 8..30 = parallax in 1/64 px,
 // bits 0..7 = 1 + confidence * 254 (so a written key is never 0, the empty value).
 const KEY_VISIBLE: u32 = 0x80000000u;

@@ -60,7 +60,11 @@ impl Demo<'_> {
         Ok(())
     }
 
-    fn timed<T>(&mut self, name: &str, f: impl FnOnce(&mut Self) -> anyhow::Result<T>) -> anyhow::Result<T> {
+    fn timed<T>(
+        &mut self,
+        name: &str,
+        f: impl FnOnce(&mut Self) -> anyhow::Result<T>,
+    ) -> anyhow::Result<T> {
         let started = Instant::now();
         let value = f(self)?;
         self.steps.push(Step {
@@ -149,7 +153,10 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
         .zip(&data.zooms)
         .find(|(z, _)| z.s as f32 == SCENE_ZOOM && [z.cx, z.cy] == centre)
     {
-        for (method, image) in [("closeup zoom", &closeup.image), ("simple magnification", &closeup.simple)] {
+        for (method, image) in [
+            ("closeup zoom", &closeup.image),
+            ("simple magnification", &closeup.simple),
+        ] {
             let mut row = EvalRow::new("zoom", &format!("{method} (Fig. 5)"));
             row.s = Some(z.s);
             row.cx = Some(z.cx);
@@ -169,15 +176,14 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
         read(&bbb.join("frame_052.png"))?,
         read(&bbb.join("frame_051.png"))?,
     );
-    let (a, b, truth) = (
-        a.resized(rw, rh),
-        b.resized(rw, rh),
-        truth.resized(rw, rh),
-    );
-    let real_pair = demo.timed(&format!("flow both ways on Big Buck Bunny {rw}x{rh}"), |d| {
-        Ok(d.renderer
-            .prepare_pair(&a, &b, &PipelineOptions::for_video())?)
-    })?;
+    let (a, b, truth) = (a.resized(rw, rh), b.resized(rw, rh), truth.resized(rw, rh));
+    let real_pair = demo.timed(
+        &format!("flow both ways on Big Buck Bunny {rw}x{rh}"),
+        |d| {
+            Ok(d.renderer
+                .prepare_pair(&a, &b, &PipelineOptions::for_video())?)
+        },
+    )?;
     let real_views = demo.timed("Fig. 4 on Big Buck Bunny (3 views)", |d| {
         d.fig4("bbb", &real_pair)
     })?;
@@ -186,7 +192,12 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     })?;
     let mut real = vec![
         view_row("closeup", 0.5, &real_views[1], &truth),
-        view_row("cross-fade", 0.5, &closeup::eval::cross_fade(&a, &b, 0.5), &truth),
+        view_row(
+            "cross-fade",
+            0.5,
+            &closeup::eval::cross_fade(&a, &b, 0.5),
+            &truth,
+        ),
     ];
     for r in &mut real {
         r.method = format!("{} (bbb 050+052 vs 051)", r.method);
@@ -223,7 +234,11 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     for s in &report.timings {
         println!("  {:<44} {:>7.2} s", s.name, s.seconds);
     }
-    println!("  {:<44} {:>7.2} s", "total", started.elapsed().as_secs_f64());
+    println!(
+        "  {:<44} {:>7.2} s",
+        "total",
+        started.elapsed().as_secs_f64()
+    );
     println!("outputs (scores in {}):", json_path.display());
     for o in &report.outputs {
         println!("  {o}");

@@ -24,7 +24,11 @@ pub fn run(global: &GlobalArgs, args: EvalArgs) -> CliResult {
     let mut rows = baseline_rows(&data);
     if !args.baselines_only {
         let renderer = global.renderer()?;
-        rows.extend(pipeline_rows(&renderer, &data, &PipelineOptions::for_video())?);
+        rows.extend(pipeline_rows(
+            &renderer,
+            &data,
+            &PipelineOptions::for_video(),
+        )?);
     }
     let report = EvalReport::new(&data, rows);
     if args.json {

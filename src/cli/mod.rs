@@ -1,13 +1,13 @@
 //! Argument parsing and the subcommands.
 
 mod bench_cmd;
-mod demo_cmd;
 mod colour_cmd;
+mod demo_cmd;
 mod eval_cmd;
 mod flow_cmd;
 mod info;
-mod register_cmd;
 mod interpolate_cmd;
+mod register_cmd;
 mod scene_cmd;
 mod sequence_cmd;
 mod zoom_cmd;

@@ -616,11 +616,14 @@ impl FlowPasses {
                     let mut pass = pass!("flow select");
                     dispatch(&mut pass, &self.select, select, px(size));
                     drop(pass);
-                    let mut pass = pass!("flow lk refine");
-                    for _ in 0..params.refine_iterations {
-                        dispatch(&mut pass, &self.residual, residual, row4(size));
-                        dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
-                        dispatch(&mut pass, &self.solve, solve, col4(size));
+                    // An empty timed pass would show as a 0 ms line in the profile.
+                    if params.refine_iterations > 0 {
+                        let mut pass = pass!("flow lk refine");
+                        for _ in 0..params.refine_iterations {
+                            dispatch(&mut pass, &self.residual, residual, row4(size));
+                            dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
+                            dispatch(&mut pass, &self.solve, solve, col4(size));
+                        }
                     }
                 }
             }

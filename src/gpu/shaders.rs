@@ -21,14 +21,13 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("flow_solve", include_str!("../../shaders/flow_solve.wgsl")),
     (
-        "flow_median",
-        include_str!("../../shaders/flow_median.wgsl"),
-    ),
-    (
         "flow_upsample",
         include_str!("../../shaders/flow_upsample.wgsl"),
     ),
-    ("flow_select", include_str!("../../shaders/flow_select.wgsl")),
+    (
+        "flow_select",
+        include_str!("../../shaders/flow_select.wgsl"),
+    ),
     ("flow_final", include_str!("../../shaders/flow_final.wgsl")),
     (
         "flow_normalise",
@@ -76,10 +75,6 @@ pub const PASSES: &[(&str, &str)] = &[
         "splat_accumulate",
         include_str!("../../shaders/splat_accumulate.wgsl"),
     ),
-    (
-        "splat_sample",
-        include_str!("../../shaders/splat_sample.wgsl"),
-    ),
     ("fuse_views", include_str!("../../shaders/fuse_views.wgsl")),
     (
         "fuse_colour_transfer",
@@ -87,10 +82,6 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("holes_down", include_str!("../../shaders/holes_down.wgsl")),
     ("holes_up", include_str!("../../shaders/holes_up.wgsl")),
-    (
-        "holes_sample",
-        include_str!("../../shaders/holes_sample.wgsl"),
-    ),
     (
         "zoom_flow_direction",
         include_str!("../../shaders/zoom_flow_direction.wgsl"),

@@ -397,8 +397,6 @@ fn json_close(a: &serde_json::Value, b: &serde_json::Value, at: &str) {
     }
 }
 
-
-
 #[test]
 fn covering_shortcut_does_not_change_renders() {
     for (w, h) in [(160, 120), (97, 61)] {

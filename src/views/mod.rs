@@ -333,9 +333,27 @@ impl ViewPasses {
                 outputs.len()
             )));
         }
-        let r = self.prepare(gpu, encoder, inputs, ts, params, outputs, timer.as_deref_mut())?;
+        let r = self.prepare(
+            gpu,
+            encoder,
+            inputs,
+            ts,
+            params,
+            outputs,
+            timer.as_deref_mut(),
+        )?;
         for (&t, out) in ts.iter().zip(outputs) {
-            self.record_view(gpu, encoder, inputs, &r, t, params, None, out, timer.as_deref_mut());
+            self.record_view(
+                gpu,
+                encoder,
+                inputs,
+                &r,
+                t,
+                params,
+                None,
+                out,
+                timer.as_deref_mut(),
+            );
         }
         Ok(())
     }
@@ -369,7 +387,17 @@ impl ViewPasses {
             )));
         }
         let r = self.prepare(gpu, encoder, inputs, &[t], params, &[output], None)?;
-        self.record_view(gpu, encoder, inputs, &r, t, params, Some(targets), output, None);
+        self.record_view(
+            gpu,
+            encoder,
+            inputs,
+            &r,
+            t,
+            params,
+            Some(targets),
+            output,
+            None,
+        );
         Ok(())
     }
 
@@ -679,7 +707,15 @@ impl Renderer {
         };
         let mut timer = passes.timer.lock().unwrap_or_else(|p| p.into_inner());
         timer.reset();
-        passes.record(gpu, &mut encoder, &inputs, ts, params, &out_refs, Some(&mut timer))?;
+        passes.record(
+            gpu,
+            &mut encoder,
+            &inputs,
+            ts,
+            params,
+            &out_refs,
+            Some(&mut timer),
+        )?;
         for (k, out) in outputs.iter().enumerate() {
             encoder.copy_buffer_to_buffer(out, 0, &staging, k as u64 * bytes, bytes);
         }

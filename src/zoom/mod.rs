@@ -618,7 +618,15 @@ impl Renderer {
         let closeup = gpu.storage_buffer("zoom close-up", bytes);
         let simple = gpu.storage_buffer("zoom simple", bytes);
         let overlay = gpu.storage_buffer("zoom overlay", bytes);
-        vp.record(gpu, &mut enc, &inputs, &[params.t], view_params, &[&view], None)?;
+        vp.record(
+            gpu,
+            &mut enc,
+            &inputs,
+            &[params.t],
+            view_params,
+            &[&view],
+            None,
+        )?;
         vp.record_to_targets(
             gpu,
             &mut enc,
