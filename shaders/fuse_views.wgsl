@@ -74,9 +74,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if total > 0.0 {
         colour_out[i] = sum / total;
         aux_out[i] = vec2<f32>(coverage, parallax);
-        // Only one-sided pixels: where both images see the surface, the confidence-weighted
-        // blend is what the fusion wants.
-        transfer_out[i] = select(0.0, params.weight_b - fws[1] / total, both == 0.0);
+        // How far the fused colour's share of B is from t, wherever it is: one-sided pixels
+        // carry one image's exposure alone, and where confidence tilts the blend of both the
+        // mix of exposures tilts with it; the smoothed B − A difference moves either back.
+        transfer_out[i] = params.weight_b - fws[1] / total;
     } else {
         colour_out[i] = vec4<f32>(0.0);
         aux_out[i] = vec2<f32>(0.0, 0.0);

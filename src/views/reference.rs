@@ -278,9 +278,7 @@ pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
         if total > 0.0 {
             colour[i] = sum.map(|s| s / total);
             aux[i] = [coverage, parallax];
-            if both == 0.0 {
-                transfer[i] = p.weight_b - fws[1] / total;
-            }
+            transfer[i] = p.weight_b - fws[1] / total;
         }
     }
     Fused {
