@@ -3,7 +3,8 @@
 // for the hole filling, (coverage, parallax of the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
 // smaller coverage) and how far the fused colour's share of B is from t: where only one image
-// sees a surface (an occlusion strip) its colour carries that image's exposure alone.
+// sees a surface (an occlusion strip), or confidence favours one image, the colour carries too
+// much of that image's exposure.
 #import view_params
 
 @group(0) @binding(0) var<uniform> params: ViewPassParams;
