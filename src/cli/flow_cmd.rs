@@ -111,19 +111,7 @@ pub struct FlowArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
-    let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
-    let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
-    if (a.width, a.height) != (b.width, b.height) {
-        return Err(Failure::Runtime(anyhow!(
-            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
-            args.a.display(),
-            a.width,
-            a.height,
-            args.b.display(),
-            b.width,
-            b.height
-        )));
-    }
+    let (a, b) = super::read_pair(&args.a, &args.b)?;
     let min = closeup::flow::MIN_SIDE;
     if a.width < min || a.height < min {
         return Err(Failure::Runtime(anyhow!(

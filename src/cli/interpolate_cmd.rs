@@ -1,8 +1,7 @@
 //! `closeup interpolate A B -t 0.25,0.5,0.75 -o 'out_{t}.png' [--overlay fig4.png]`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::anyhow;
 use clap::Args;
 use closeup::io;
 use closeup::views::{overlay_fig4, T_MAX, T_MIN};
@@ -53,21 +52,6 @@ fn output_path(template: &str, t: f64) -> PathBuf {
     PathBuf::from(template.replace("{t}", &format!("{t}")))
 }
 
-fn check_same_size(a: &Path, ia: &closeup::Image, b: &Path, ib: &closeup::Image) -> CliResult {
-    if (ia.width, ia.height) != (ib.width, ib.height) {
-        return Err(Failure::Runtime(anyhow!(
-            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
-            a.display(),
-            ia.width,
-            ia.height,
-            b.display(),
-            ib.width,
-            ib.height
-        )));
-    }
-    Ok(())
-}
-
 pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
     let ts = parse_ts(&args.ts).map_err(Failure::Usage)?;
     if ts.len() > 1 && !args.output.contains("{t}") {
@@ -78,9 +62,7 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
         )));
     }
     let options = args.pipeline.options()?;
-    let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
-    let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
-    check_same_size(&args.a, &a, &args.b, &b)?;
+    let (a, b) = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let started = std::time::Instant::now();
     let ts32: Vec<f32> = ts.iter().map(|&t| t as f32).collect();

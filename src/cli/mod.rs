@@ -108,6 +108,27 @@ pub fn run(cli: Cli) -> CliResult {
     }
 }
 
+/// Reads the two input images of a pair command; they must be the same size.
+pub fn read_pair(
+    a: &std::path::Path,
+    b: &std::path::Path,
+) -> Result<(closeup::Image, closeup::Image), Failure> {
+    let ia = closeup::io::read_image(a).map_err(|e| Failure::Runtime(e.into()))?;
+    let ib = closeup::io::read_image(b).map_err(|e| Failure::Runtime(e.into()))?;
+    if (ia.width, ia.height) != (ib.width, ib.height) {
+        return Err(Failure::Runtime(anyhow::anyhow!(
+            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
+            a.display(),
+            ia.width,
+            ia.height,
+            b.display(),
+            ib.width,
+            ib.height
+        )));
+    }
+    Ok((ia, ib))
+}
+
 /// The pipeline options shared by flow, interpolate, zoom and sequence.
 #[derive(Args, Clone)]
 pub struct PipelineArgs {

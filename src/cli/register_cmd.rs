@@ -26,20 +26,7 @@ pub struct RegisterArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
-    let a = io::read_image(&args.a).map_err(anyhow::Error::from)?;
-    let b = io::read_image(&args.b).map_err(anyhow::Error::from)?;
-    if (a.width, a.height) != (b.width, b.height) {
-        return Err(anyhow::anyhow!(
-            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
-            args.a.display(),
-            a.width,
-            a.height,
-            args.b.display(),
-            b.width,
-            b.height
-        )
-        .into());
-    }
+    let (a, b) = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let h = match &args.homography {
         Some(path) => align::read_homography(path)?,

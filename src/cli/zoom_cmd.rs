@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::anyhow;
 use clap::Args;
 use closeup::io;
 use closeup::views::check_t;
@@ -59,23 +58,11 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         None => None,
     };
     let options = args.pipeline.options()?;
-    let a = io::read_image(&args.a).map_err(|e| Failure::Runtime(e.into()))?;
-    let b = io::read_image(&args.b).map_err(|e| Failure::Runtime(e.into()))?;
+    let (a, b) = super::read_pair(&args.a, &args.b)?;
     // The centre can only be checked against the image once its size is known; it is still a
     // usage error, and nothing has been written yet.
     if let Some(c) = centre {
         check_centre(c, a.width, a.height).map_err(usage)?;
-    }
-    if (a.width, a.height) != (b.width, b.height) {
-        return Err(Failure::Runtime(anyhow!(
-            "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
-            args.a.display(),
-            a.width,
-            a.height,
-            args.b.display(),
-            b.width,
-            b.height
-        )));
     }
     let renderer = global.renderer()?;
     let started = std::time::Instant::now();

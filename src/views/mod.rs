@@ -577,14 +577,15 @@ impl ViewPasses {
     }
 }
 
-fn check_views_input(
+/// Checks two images and their flows (and confidences, where given) against each other: the
+/// shared input contract of the views and the close-up.
+pub(crate) fn check_flow_inputs(
     a: &Image,
     b: &Image,
     flow_ab: &FlowField,
     flow_ba: &FlowField,
     conf_ab: Option<&[f32]>,
     conf_ba: Option<&[f32]>,
-    ts: &[f32],
 ) -> Result<()> {
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::Invalid(format!(
@@ -592,11 +593,17 @@ fn check_views_input(
             a.width, a.height, b.width, b.height
         )));
     }
-    if a.width == 0 || a.height == 0 {
+    let n = a.width as usize * a.height as usize;
+    if n == 0 {
         return Err(Error::Invalid("image has no pixels".into()));
     }
+    if a.pixels.len() != n || b.pixels.len() != n {
+        return Err(Error::Invalid(
+            "image pixel count does not match its size".into(),
+        ));
+    }
     for (name, f) in [("A→B", flow_ab), ("B→A", flow_ba)] {
-        if (f.width, f.height) != (a.width, a.height) || f.vectors.len() != a.pixels.len() {
+        if (f.width, f.height) != (a.width, a.height) || f.vectors.len() != n {
             return Err(Error::Invalid(format!(
                 "flow {name} is {}x{} but the images are {}x{}",
                 f.width, f.height, a.width, a.height
@@ -608,25 +615,13 @@ fn check_views_input(
     }
     for (name, c) in [("A→B", conf_ab), ("B→A", conf_ba)] {
         if let Some(c) = c {
-            if c.len() != a.pixels.len() {
+            if c.len() != n {
                 return Err(Error::Invalid(format!(
-                    "confidence {name} has {} values for {} pixels",
-                    c.len(),
-                    a.pixels.len()
+                    "confidence {name} has {} values for {n} pixels",
+                    c.len()
                 )));
             }
         }
-    }
-    if ts.is_empty() {
-        return Err(Error::Invalid("no values of t".into()));
-    }
-    for &t in ts {
-        check_t(t)?;
-    }
-    if a.pixels.len() != a.width as usize * a.height as usize || b.pixels.len() != a.pixels.len() {
-        return Err(Error::Invalid(
-            "image pixel count does not match its size".into(),
-        ));
     }
     Ok(())
 }
@@ -665,7 +660,13 @@ impl Renderer {
         ts: &[f32],
         params: &ViewParams,
     ) -> Result<(Vec<Image>, Vec<PassTiming>)> {
-        check_views_input(a, b, flow_ab, flow_ba, conf_ab, conf_ba, ts)?;
+        check_flow_inputs(a, b, flow_ab, flow_ba, conf_ab, conf_ba)?;
+        if ts.is_empty() {
+            return Err(Error::Invalid("no values of t".into()));
+        }
+        for &t in ts {
+            check_t(t)?;
+        }
         params.validate()?;
         let (w, h) = (a.width, a.height);
         let gpu = self.gpu();

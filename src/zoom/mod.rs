@@ -314,50 +314,6 @@ pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> 
     out
 }
 
-fn check_zoom_input(
-    a: &Image,
-    b: &Image,
-    flow_ab: &FlowField,
-    flow_ba: &FlowField,
-    conf_ab: Option<&[f32]>,
-    conf_ba: Option<&[f32]>,
-) -> Result<()> {
-    if (a.width, a.height) != (b.width, b.height) {
-        return Err(Error::Invalid(format!(
-            "images differ in size: {}x{} and {}x{}",
-            a.width, a.height, b.width, b.height
-        )));
-    }
-    let n = a.width as usize * a.height as usize;
-    if n == 0 {
-        return Err(Error::Invalid("image has no pixels".into()));
-    }
-    if a.pixels.len() != n || b.pixels.len() != n {
-        return Err(Error::Invalid(
-            "image pixel count does not match its size".into(),
-        ));
-    }
-    for (name, f) in [("A→B", flow_ab), ("B→A", flow_ba)] {
-        if (f.width, f.height) != (a.width, a.height) || f.vectors.len() != n {
-            return Err(Error::Invalid(format!(
-                "flow {name} is {}x{} but the images are {}x{}",
-                f.width, f.height, a.width, a.height
-            )));
-        }
-        if f.vectors.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(Error::Invalid(format!("flow {name} holds NaN or Inf")));
-        }
-    }
-    for (name, c) in [("A→B", conf_ab), ("B→A", conf_ba)] {
-        if c.is_some_and(|c| c.len() != n) {
-            return Err(Error::Invalid(format!(
-                "confidence {name} does not have one value per pixel"
-            )));
-        }
-    }
-    Ok(())
-}
-
 fn to_images(data: Vec<[f32; 4]>, w: u32, h: u32) -> Vec<Image> {
     data.chunks_exact(w as usize * h as usize)
         .map(|px| Image {
@@ -383,7 +339,7 @@ impl Renderer {
         params: &ZoomParams,
         view_params: &ViewParams,
     ) -> Result<ZoomOutput> {
-        check_zoom_input(a, b, flow_ab, flow_ba, conf_ab, conf_ba)?;
+        crate::views::check_flow_inputs(a, b, flow_ab, flow_ba, conf_ab, conf_ba)?;
         let (w, h) = (a.width, a.height);
         params.validate(w, h)?;
         view_params.validate()?;
