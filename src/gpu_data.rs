@@ -3,7 +3,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// Size of a row-major image in a storage buffer (host side; uniforms carry it as two u32s).
+/// Size of a row-major image in a storage buffer. Keep in sync with `Extent` in
+/// shaders/luma.wgsl (other shaders carry the size as two u32 fields of their own params).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Extent {

@@ -161,6 +161,9 @@ impl Renderer {
         }
         options.flow.validate()?;
         options.views.validate()?;
+        if options.register == RegisterMode::Off {
+            return Ok(self.interpolate_resident(a, b, ts, options)?.0);
+        }
         let pair = self.prepare_pair(a, b, options)?;
         for w in &pair.warnings {
             log::warn!("{w}");
@@ -300,5 +303,302 @@ impl PairInterpolator for GpuInterpolator<'_> {
         }
         let frames = self.renderer.views_of_pair(&pair, ts, &self.options)?;
         Ok(Interpolated { frames, cut: false })
+    }
+}
+
+/// Buffers and bind groups of the GPU-resident interpolation of one size and view count.
+struct ResidentResources {
+    width: u32,
+    height: u32,
+    views: usize,
+    image_a: wgpu::Buffer,
+    image_b: wgpu::Buffer,
+    flow_in_a: wgpu::Buffer,
+    flow_in_b: wgpu::Buffer,
+    lut_a: wgpu::Buffer,
+    lut_b: wgpu::Buffer,
+    luma_a: wgpu::Buffer,
+    luma_b: wgpu::Buffer,
+    forward: wgpu::Buffer,
+    backward: wgpu::Buffer,
+    confidence_forward: wgpu::Buffer,
+    confidence_backward: wgpu::Buffer,
+    outputs: Vec<wgpu::Buffer>,
+    staging: wgpu::Buffer,
+    lut_bind_a: wgpu::BindGroup,
+    lut_bind_b: wgpu::BindGroup,
+    /// Luma of the LUT outputs, and of the uploaded images where an image needs no LUT.
+    luma_bind_a: wgpu::BindGroup,
+    luma_bind_b: wgpu::BindGroup,
+    luma_bind_raw_a: wgpu::BindGroup,
+    luma_bind_raw_b: wgpu::BindGroup,
+}
+
+/// The GPU-resident interpolation: one encoder per frame from the uploaded pair to the views,
+/// nothing read back until the views are done.
+pub struct ResidentPasses {
+    luma: wgpu::ComputePipeline,
+    resources: std::sync::Mutex<Option<ResidentResources>>,
+    timer: std::sync::Mutex<crate::gpu::Timer>,
+}
+
+impl crate::render::PassSet for ResidentPasses {
+    fn create(gpu: &crate::Gpu) -> std::result::Result<Self, crate::GpuError> {
+        Ok(Self {
+            luma: gpu.compute_pipeline("luma", "main")?,
+            resources: std::sync::Mutex::new(None),
+            timer: std::sync::Mutex::new(crate::gpu::Timer::new(gpu, 256)),
+        })
+    }
+}
+
+impl ResidentPasses {
+    fn allocate(
+        &self,
+        gpu: &crate::Gpu,
+        colour: &crate::align::colour::ColourPasses,
+        width: u32,
+        height: u32,
+        views: usize,
+    ) -> ResidentResources {
+        let n = width as u64 * height as u64;
+        let entries = crate::align::colour::LUT_ENTRIES as u64;
+        let b = |label: &str, bytes: u64| gpu.storage_buffer(label, bytes);
+        let image_a = b("resident image A", n * 16);
+        let image_b = b("resident image B", n * 16);
+        let flow_in_a = b("resident flow input A", n * 16);
+        let flow_in_b = b("resident flow input B", n * 16);
+        let lut_a = b("resident LUT A", 3 * entries * 4);
+        let lut_b = b("resident LUT B", 3 * entries * 4);
+        let luma_a = b("resident luma A", n * 4);
+        let luma_b = b("resident luma B", n * 4);
+        let extent = gpu.uniform_buffer(
+            "resident extent",
+            &crate::gpu_data::Extent { width, height },
+        );
+        let lut_params = gpu.uniform_buffer(
+            "resident LUT params",
+            &crate::gpu_data::LutParams {
+                width,
+                height,
+                entries: entries as u32,
+                _pad: 0,
+            },
+        );
+        let lut_bind_a = colour.bind_apply(gpu, &lut_params, &image_a, &lut_a, &flow_in_a);
+        let lut_bind_b = colour.bind_apply(gpu, &lut_params, &image_b, &lut_b, &flow_in_b);
+        let luma_bind_a = gpu.bind_buffers("luma A", &self.luma, &[&extent, &flow_in_a, &luma_a]);
+        let luma_bind_b = gpu.bind_buffers("luma B", &self.luma, &[&extent, &flow_in_b, &luma_b]);
+        let luma_bind_raw_a = gpu.bind_buffers("luma A", &self.luma, &[&extent, &image_a, &luma_a]);
+        let luma_bind_raw_b = gpu.bind_buffers("luma B", &self.luma, &[&extent, &image_b, &luma_b]);
+        ResidentResources {
+            width,
+            height,
+            views,
+            forward: b("resident flow A→B", n * 8),
+            backward: b("resident flow B→A", n * 8),
+            confidence_forward: b("resident confidence A→B", n * 4),
+            confidence_backward: b("resident confidence B→A", n * 4),
+            outputs: (0..views)
+                .map(|k| b(&format!("resident view {k}"), n * 16))
+                .collect(),
+            staging: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("resident views readback"),
+                size: n * 16 * views as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            image_a,
+            image_b,
+            flow_in_a,
+            flow_in_b,
+            lut_a,
+            lut_b,
+            luma_a,
+            luma_b,
+            lut_bind_a,
+            lut_bind_b,
+            luma_bind_a,
+            luma_bind_b,
+            luma_bind_raw_a,
+            luma_bind_raw_b,
+        }
+    }
+}
+
+impl Renderer {
+    /// Views at every t of a pair recorded into ONE command encoder: upload, colour LUT (fitted
+    /// from GPU histograms beforehand), luma, flow both ways, splat, fusion and hole filling,
+    /// then a single readback; with the GPU time of each pass. Registration is not part of this
+    /// path (`options.register` must be off): use [`Renderer::synthesize_views`] for that.
+    pub fn interpolate_resident(
+        &self,
+        a: &Image,
+        b: &Image,
+        ts: &[f32],
+        options: &PipelineOptions,
+    ) -> Result<(Vec<Image>, Vec<crate::gpu::PassTiming>)> {
+        if options.register != RegisterMode::Off {
+            return Err(Error::Invalid(
+                "the GPU-resident interpolation does not register; use synthesize_views".into(),
+            ));
+        }
+        if (a.width, a.height) != (b.width, b.height) {
+            return Err(Error::Invalid(format!(
+                "the images differ in size: {}x{} and {}x{}",
+                a.width, a.height, b.width, b.height
+            )));
+        }
+        if ts.is_empty() {
+            return Err(Error::Invalid("no values of t".into()));
+        }
+        for &t in ts {
+            crate::views::check_t(t)?;
+        }
+        options.flow.validate()?;
+        options.views.validate()?;
+        let (w, h) = (a.width, a.height);
+        let n = w as usize * h as usize;
+        if a.pixels.len() != n || b.pixels.len() != n {
+            return Err(Error::Invalid(
+                "image pixel count does not match its size".into(),
+            ));
+        }
+        let gpu = self.gpu();
+        gpu.check_size(w, h, 64)?;
+        let colour = self.pass_set::<crate::align::colour::ColourPasses>()?;
+        let flow = self.pass_set::<crate::flow::FlowPasses>()?;
+        let views = self.pass_set::<crate::views::ViewPasses>()?;
+        let resident = self.pass_set::<ResidentPasses>()?;
+        // The LUT fit reads back two small histograms per pair: it parameterises the frame's
+        // passes, like the flow parameters, before the frame's encoder starts.
+        // `None`: the image goes to the flow (and the views) as it is.
+        let (lut_a, lut_b) = if options.colour.for_flow() {
+            let (la, lb, _, _) = self.colour_luts(a, b, options.colour_target)?;
+            let keep = |lut: crate::align::Lut| {
+                (lut != crate::align::Lut::identity(crate::align::colour::LUT_ENTRIES))
+                    .then_some(lut)
+            };
+            (keep(la), keep(lb))
+        } else {
+            (None, None)
+        };
+
+        let mut slot = resident.resources.lock().unwrap_or_else(|p| p.into_inner());
+        if slot
+            .as_ref()
+            .is_none_or(|r| (r.width, r.height, r.views) != (w, h, ts.len()))
+        {
+            *slot = Some(resident.allocate(gpu, &colour, w, h, ts.len()));
+        }
+        let r = slot.as_ref().expect("allocated above");
+        gpu.queue
+            .write_buffer(&r.image_a, 0, bytemuck::cast_slice(&a.pixels));
+        gpu.queue
+            .write_buffer(&r.image_b, 0, bytemuck::cast_slice(&b.pixels));
+        for (lut, buffer) in [(&lut_a, &r.lut_a), (&lut_b, &r.lut_b)] {
+            if let Some(lut) = lut {
+                gpu.queue
+                    .write_buffer(buffer, 0, bytemuck::cast_slice(&lut.flat()));
+            }
+        }
+
+        let mut timer = resident.timer.lock().unwrap_or_else(|p| p.into_inner());
+        timer.reset();
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("resident interpolation"),
+            });
+        {
+            let mut pass = crate::gpu::timing::timed_pass(
+                &mut encoder,
+                "colour LUT and luma",
+                Some(&mut timer),
+            );
+            if lut_a.is_some() {
+                colour.record_apply(&mut pass, &r.lut_bind_a, w, h);
+            }
+            if lut_b.is_some() {
+                colour.record_apply(&mut pass, &r.lut_bind_b, w, h);
+            }
+            let luma_a = if lut_a.is_some() {
+                &r.luma_bind_a
+            } else {
+                &r.luma_bind_raw_a
+            };
+            let luma_b = if lut_b.is_some() {
+                &r.luma_bind_b
+            } else {
+                &r.luma_bind_raw_b
+            };
+            pass.set_pipeline(&resident.luma);
+            for bind in [luma_a, luma_b] {
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(crate::gpu::groups(w, 8), crate::gpu::groups(h, 8), 1);
+            }
+        }
+        flow.record_into(
+            gpu,
+            &mut encoder,
+            &r.luma_a,
+            &r.luma_b,
+            w,
+            h,
+            &options.flow,
+            Some(&mut timer),
+            &crate::flow::FlowTargets {
+                forward: &r.forward,
+                backward: &r.backward,
+                confidence_forward: &r.confidence_forward,
+                confidence_backward: &r.confidence_backward,
+            },
+        )?;
+        // `--colour all` renders from the corrected images, `flow` from the originals.
+        let corrected = |lut: &Option<crate::align::Lut>, out, raw| {
+            if lut.is_some() && options.colour.for_output() {
+                out
+            } else {
+                raw
+            }
+        };
+        let render_a = corrected(&lut_a, &r.flow_in_a, &r.image_a);
+        let render_b = corrected(&lut_b, &r.flow_in_b, &r.image_b);
+        let outputs: Vec<&wgpu::Buffer> = r.outputs.iter().collect();
+        views.record(
+            gpu,
+            &mut encoder,
+            &crate::views::ViewInputs {
+                image_a: render_a,
+                image_b: render_b,
+                flow_ab: &r.forward,
+                flow_ba: &r.backward,
+                conf_ab: &r.confidence_forward,
+                conf_ba: &r.confidence_backward,
+                width: w,
+                height: h,
+            },
+            ts,
+            &options.views,
+            &outputs,
+            Some(&mut timer),
+        )?;
+        let bytes = n as u64 * 16;
+        for (k, out) in r.outputs.iter().enumerate() {
+            encoder.copy_buffer_to_buffer(out, 0, &r.staging, k as u64 * bytes, bytes);
+        }
+        timer.resolve(&mut encoder);
+        gpu.queue.submit([encoder.finish()]);
+        let data: Vec<[f32; 4]> = gpu.map_read(&r.staging)?;
+        let timings = timer.results(gpu);
+        let images = data
+            .chunks_exact(n)
+            .map(|px| Image {
+                width: w,
+                height: h,
+                pixels: px.to_vec(),
+            })
+            .collect();
+        Ok((images, timings))
     }
 }

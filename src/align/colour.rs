@@ -379,6 +379,35 @@ pub struct ColourPasses {
     apply: wgpu::ComputePipeline,
 }
 
+impl ColourPasses {
+    /// A bind group of the LUT pass from `src` to `dst` (both `array<vec4<f32>>`), `table`
+    /// holding [`Lut::flat`], `params` a uniform buffer of the matching [`LutParams`]. For a
+    /// caller that records the pass into its own encoder and keeps the bind group per size.
+    pub fn bind_apply(
+        &self,
+        gpu: &Gpu,
+        params: &wgpu::Buffer,
+        src: &wgpu::Buffer,
+        table: &wgpu::Buffer,
+        dst: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        gpu.bind_buffers("colour_apply_lut", &self.apply, &[params, src, table, dst])
+    }
+
+    /// Records the LUT pass of a bind group from [`ColourPasses::bind_apply`].
+    pub fn record_apply(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        bind: &wgpu::BindGroup,
+        width: u32,
+        height: u32,
+    ) {
+        pass.set_pipeline(&self.apply);
+        pass.set_bind_group(0, bind, &[]);
+        pass.dispatch_workgroups(groups(width, 8), groups(height, 8), 1);
+    }
+}
+
 impl PassSet for ColourPasses {
     fn create(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
         Ok(Self {
@@ -508,26 +537,21 @@ impl Renderer {
         })
     }
 
-    /// Colour correction of a pair: B onto A, or both onto their mean (DESIGN §2.1).
-    pub fn colour_correct(
+    /// The LUTs of a pair's colour correction (B onto A, or both onto their mean), fitted from
+    /// GPU histograms; the fits say why a channel fell back to the identity.
+    pub fn colour_luts(
         &self,
         a: &Image,
         b: &Image,
         target: ColourTarget,
-    ) -> Result<ColourResult> {
+    ) -> Result<(Lut, Lut, [ChannelFit; 3], [ChannelFit; 3])> {
         let ha = self.colour_histograms(a)?;
         let hb = self.colour_histograms(b)?;
         let (Some(pa), Some(pb)) = (ha.anchors(), hb.anchors()) else {
             // Every pixel transparent: nothing to measure, nothing to change.
             let fits = [ChannelFit::identity_because("no opaque pixels"); 3];
-            return Ok(ColourResult {
-                corrected_a: a.clone(),
-                corrected_b: b.clone(),
-                lut_a: Lut::identity(LUT_ENTRIES),
-                lut_b: Lut::identity(LUT_ENTRIES),
-                fits_a: fits,
-                fits_b: fits,
-            });
+            let id = Lut::identity(LUT_ENTRIES);
+            return Ok((id.clone(), id, fits, fits));
         };
         let (fits_a, fits_b) = match target {
             ColourTarget::A => ([ChannelFit::IDENTITY; 3], fits_between(&pb, &pa)),
@@ -537,8 +561,22 @@ impl Renderer {
                 (fits_between(&pa, &mean), fits_between(&pb, &mean))
             }
         };
-        let lut_a = Lut::from_fits(&fits_a, LUT_ENTRIES);
-        let lut_b = Lut::from_fits(&fits_b, LUT_ENTRIES);
+        Ok((
+            Lut::from_fits(&fits_a, LUT_ENTRIES),
+            Lut::from_fits(&fits_b, LUT_ENTRIES),
+            fits_a,
+            fits_b,
+        ))
+    }
+
+    /// Colour correction of a pair: B onto A, or both onto their mean (DESIGN §2.1).
+    pub fn colour_correct(
+        &self,
+        a: &Image,
+        b: &Image,
+        target: ColourTarget,
+    ) -> Result<ColourResult> {
+        let (lut_a, lut_b, fits_a, fits_b) = self.colour_luts(a, b, target)?;
         let corrected_a = match target {
             ColourTarget::A => a.clone(),
             ColourTarget::Mean => self.apply_lut(a, &lut_a)?,

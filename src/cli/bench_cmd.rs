@@ -83,11 +83,7 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
     let ts = [0.5f32];
 
     let frame = |a: &Image, b: &Image| -> closeup::Result<(Vec<Image>, Vec<PassTiming>)> {
-        let pair = renderer.prepare_pair(a, b, &options)?;
-        let (views, view_timings) = renderer.views_of_pair_timed(&pair, &ts, &options)?;
-        let mut timings = pair.flow.timings;
-        timings.extend(view_timings);
-        Ok((views, timings))
+        renderer.interpolate_resident(a, b, &ts, &options)
     };
     for _ in 0..args.warmup {
         frame(&a, &b)?;

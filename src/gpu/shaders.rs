@@ -3,6 +3,7 @@
 
 /// Every pass shader (`shaders/*.wgsl`), by file stem.
 pub const PASSES: &[(&str, &str)] = &[
+    ("luma", include_str!("../../shaders/luma.wgsl")),
     (
         "pyramid_down",
         include_str!("../../shaders/pyramid_down.wgsl"),
