@@ -626,6 +626,54 @@ pub(crate) fn check_flow_inputs(
     Ok(())
 }
 
+/// Host inputs of the views or the close-up uploaded to the GPU (confidence 1 where none is
+/// given, e.g. for ground-truth flow).
+pub(crate) struct UploadedInputs {
+    pub image_a: wgpu::Buffer,
+    pub image_b: wgpu::Buffer,
+    pub flow_ab: wgpu::Buffer,
+    pub flow_ba: wgpu::Buffer,
+    pub conf_ab: wgpu::Buffer,
+    pub conf_ba: wgpu::Buffer,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl UploadedInputs {
+    pub fn new(
+        gpu: &Gpu,
+        a: &Image,
+        b: &Image,
+        flows: [&FlowField; 2],
+        confidences: [Option<&[f32]>; 2],
+    ) -> Self {
+        let ones = vec![1.0f32; a.pixels.len()];
+        Self {
+            image_a: gpu.storage_buffer_init("image A", &a.pixels),
+            image_b: gpu.storage_buffer_init("image B", &b.pixels),
+            flow_ab: gpu.storage_buffer_init("flow A→B", &flows[0].vectors),
+            flow_ba: gpu.storage_buffer_init("flow B→A", &flows[1].vectors),
+            conf_ab: gpu.storage_buffer_init("confidence A→B", confidences[0].unwrap_or(&ones)),
+            conf_ba: gpu.storage_buffer_init("confidence B→A", confidences[1].unwrap_or(&ones)),
+            width: a.width,
+            height: a.height,
+        }
+    }
+
+    pub fn inputs(&self) -> ViewInputs<'_> {
+        ViewInputs {
+            image_a: &self.image_a,
+            image_b: &self.image_b,
+            flow_ab: &self.flow_ab,
+            flow_ba: &self.flow_ba,
+            conf_ab: &self.conf_ab,
+            conf_ba: &self.conf_ba,
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
 impl Renderer {
     /// Virtual views at every t from two images and their flows both ways (confidence 1 where
     /// none is given, e.g. for ground-truth flow). Uploads once, records every t into one
@@ -673,13 +721,7 @@ impl Renderer {
         gpu.check_size(w, h, ACCUM_STRIDE as u64 * 4)?;
         let passes = self.pass_set::<ViewPasses>()?;
         let n = w as usize * h as usize;
-        let ones = vec![1.0f32; n];
-        let image_a = gpu.storage_buffer_init("views image A", &a.pixels);
-        let image_b = gpu.storage_buffer_init("views image B", &b.pixels);
-        let fab = gpu.storage_buffer_init("views flow A→B", &flow_ab.vectors);
-        let fba = gpu.storage_buffer_init("views flow B→A", &flow_ba.vectors);
-        let cab = gpu.storage_buffer_init("views confidence A→B", conf_ab.unwrap_or(&ones));
-        let cba = gpu.storage_buffer_init("views confidence B→A", conf_ba.unwrap_or(&ones));
+        let uploaded = UploadedInputs::new(gpu, a, b, [flow_ab, flow_ba], [conf_ab, conf_ba]);
         let bytes = n as u64 * 16;
         let outputs: Vec<wgpu::Buffer> = (0..ts.len())
             .map(|k| gpu.storage_buffer(&format!("view {k}"), bytes))
@@ -696,16 +738,7 @@ impl Renderer {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("views"),
             });
-        let inputs = ViewInputs {
-            image_a: &image_a,
-            image_b: &image_b,
-            flow_ab: &fab,
-            flow_ba: &fba,
-            conf_ab: &cab,
-            conf_ba: &cba,
-            width: w,
-            height: h,
-        };
+        let inputs = uploaded.inputs();
         let mut timer = passes.timer.lock().unwrap_or_else(|p| p.into_inner());
         timer.reset();
         passes.record(

@@ -24,7 +24,7 @@ use crate::gpu::{groups, Gpu, GpuError};
 use crate::gpu_data::ZoomPassParams;
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image, Mask};
-use crate::views::{check_t, ViewInputs, ViewParams, ViewPasses};
+use crate::views::{check_t, ViewParams, ViewPasses};
 
 /// Largest zoom accepted (and smallest: above 0).
 pub const ZOOM_MAX: f32 = 8.0;
@@ -352,13 +352,10 @@ impl Renderer {
         let short = w.min(h);
         let centre = params.centre_or_default(w, h);
 
-        let ones = vec![1.0f32; n];
-        let image_a = gpu.storage_buffer_init("zoom image A", &a.pixels);
-        let image_b = gpu.storage_buffer_init("zoom image B", &b.pixels);
-        let fab = gpu.storage_buffer_init("zoom flow A→B", &flow_ab.vectors);
-        let fba = gpu.storage_buffer_init("zoom flow B→A", &flow_ba.vectors);
-        let cab = gpu.storage_buffer_init("zoom confidence A→B", conf_ab.unwrap_or(&ones));
-        let cba = gpu.storage_buffer_init("zoom confidence B→A", conf_ba.unwrap_or(&ones));
+        let uploaded =
+            crate::views::UploadedInputs::new(gpu, a, b, [flow_ab, flow_ba], [conf_ab, conf_ba]);
+        let (fab, fba) = (&uploaded.flow_ab, &uploaded.flow_ba);
+        let (cab, cba) = (&uploaded.conf_ab, &uploaded.conf_ba);
 
         let mut base = ZoomPassParams {
             width: w,
@@ -380,7 +377,7 @@ impl Renderer {
         let bind = gpu.bind_buffers(
             "zoom_flow_direction",
             &zp.direction,
-            &[&u, &fab, &fba, &dir_hist],
+            &[&u, fab, fba, &dir_hist],
         );
         let mut enc = encoder(gpu, "zoom direction");
         dispatch(
@@ -410,7 +407,7 @@ impl Renderer {
         let bind = gpu.bind_buffers(
             "zoom_parallax",
             &zp.parallax,
-            &[&u, &fab, &fba, &parallax, &par_hist],
+            &[&u, fab, fba, &parallax, &par_hist],
         );
         let mut enc = encoder(gpu, "zoom parallax");
         dispatch(&mut enc, "zoom_parallax", &zp.parallax, &bind, (w, h, 2));
@@ -483,8 +480,8 @@ impl Renderer {
                 &parallax,
                 &labels_raw,
                 &labels_closed,
-                &cab,
-                &cba,
+                cab,
+                cba,
                 &partial,
             ],
         );
@@ -503,8 +500,8 @@ impl Renderer {
                 &parallax,
                 &labels_closed,
                 &partial,
-                &fab,
-                &fba,
+                fab,
+                fba,
                 &smoothed,
                 &centre_hist,
             ],
@@ -545,8 +542,8 @@ impl Renderer {
             &[
                 &u,
                 &smoothed,
-                &fab,
-                &fba,
+                fab,
+                fba,
                 &labels_closed,
                 &targets,
                 &mask,
@@ -560,16 +557,7 @@ impl Renderer {
             &bind,
             (w, h, 2),
         );
-        let inputs = ViewInputs {
-            image_a: &image_a,
-            image_b: &image_b,
-            flow_ab: &fab,
-            flow_ba: &fba,
-            conf_ab: &cab,
-            conf_ba: &cba,
-            width: w,
-            height: h,
-        };
+        let inputs = uploaded.inputs();
         let view = gpu.storage_buffer("zoom view at t", bytes);
         let closeup = gpu.storage_buffer("zoom close-up", bytes);
         let simple = gpu.storage_buffer("zoom simple", bytes);
