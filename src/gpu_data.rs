@@ -54,6 +54,24 @@ pub struct FlowLevelParams {
 }
 const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 192);
 
+/// Keep in sync with `VariationalParams` in shaders/shared/variational_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct VariationalParams {
+    /// Checkerboard colour a relax dispatch updates: pixels with (x + y) % 2 == parity.
+    pub parity: u32,
+    pub _pad: u32,
+    pub alpha: f32,
+    pub omega: f32,
+    pub eps_data: f32,
+    pub eps_smooth: f32,
+    /// 1 / (2 sigma²) of the luma difference that damps a smoothness link (0 = none).
+    pub inv_edge: f32,
+    /// Weight (times confidence) holding each vector near its value before the refinement.
+    pub proximity: f32,
+}
+const _: () = assert!(std::mem::size_of::<VariationalParams>() == 32);
+
 /// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

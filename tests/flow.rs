@@ -4,7 +4,7 @@
 mod common;
 
 use closeup::eval::flow_errors;
-use closeup::flow::reference::cpu_lk_level;
+use closeup::flow::reference::{cpu_lk_level, cpu_variational};
 use closeup::flow::{FlowParams, Normalise, TrackStatus};
 use closeup::{FlowField, Image, Mask};
 
@@ -85,6 +85,7 @@ fn gpu_lk_step_matches_reference() {
         iterations: 3,
         select_offset: 0,
         smoothing_iterations: 0,
+        variational_iterations: 0,
         // The reference works on the luma as given.
         normalise: Normalise::Off,
         ..FlowParams::default()
@@ -106,6 +107,55 @@ fn gpu_lk_step_matches_reference() {
     // The step really moved the flow towards the truth, so the comparison is not trivial.
     let mean_u: f32 = reference.iter().map(|f| f[0]).sum::<f32>() / reference.len() as f32;
     assert!(mean_u > 0.4, "reference flow barely moved: mean u {mean_u}");
+}
+
+#[test]
+fn gpu_variational_refinement_matches_reference() {
+    let r = common::renderer();
+    let (w, h) = (53, 41);
+    // Two surfaces moving differently: the refinement has edges to respect and data to follow.
+    let shift = |x: f32| if x < 26.0 { (0.6, 0.2) } else { (-0.4, 0.5) };
+    let a = grey(w, h, |x, y| texture(x, y, 0.3));
+    let b = grey(w, h, |x, y| {
+        let (dx, dy) = shift(x);
+        texture(x - dx, y - dy, 0.3)
+    });
+    let params = FlowParams {
+        levels: 1,
+        iterations: 2,
+        select_offset: 0,
+        smoothing_iterations: 0,
+        variational_iterations: 2,
+        variational_sweeps: 3,
+        normalise: Normalise::Off,
+        ..FlowParams::default()
+    };
+    let out = r.flow(&a, &b, &params).unwrap();
+    let init = vec![[0.0f32; 2]; (w * h) as usize];
+    let (la, lb) = (a.luma(), b.luma());
+    let lk = cpu_lk_level(&la, &lb, w, h, &init, &params);
+    let reference = cpu_variational(&la, &lb, w, h, &lk, &out.confidence_forward, &params);
+    let max_err = out
+        .forward
+        .vectors
+        .iter()
+        .zip(&reference)
+        .map(|(g, c)| (g[0] - c[0]).abs().max((g[1] - c[1]).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(
+        max_err <= 0.05,
+        "GPU vs reference variational refinement: max error {max_err} px"
+    );
+    // The refinement changed the flow, so the comparison is not the LK test again.
+    let moved = lk
+        .iter()
+        .zip(&reference)
+        .map(|(l, v)| (l[0] - v[0]).abs().max((l[1] - v[1]).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(
+        moved > 0.05,
+        "the refinement barely changed the flow: {moved} px"
+    );
 }
 
 #[test]

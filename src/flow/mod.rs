@@ -21,7 +21,7 @@ use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
-use crate::gpu_data::FlowLevelParams;
+use crate::gpu_data::{FlowLevelParams, VariationalParams};
 use crate::passes::pyramid::{level_sizes, Pyramid};
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image, Mask};
@@ -71,6 +71,14 @@ pub struct FlowParams {
     pub smoothing_sigma: f32,
     /// Luma distance at which the filter's weight falls to 1/√e.
     pub colour_sigma: f32,
+    /// Variational refinement after the finest LK level's fill (0 = off): this many linearisations
+    /// (warps), each followed by `variational_sweeps` red–black sweeps that minimise a
+    /// Charbonnier data term plus `variational_alpha` × edge-aware total variation of the flow,
+    /// with confident vectors held near their LK value. It recovers per-pixel detail that
+    /// window-based LK averages away and smooths what LK could not resolve.
+    pub variational_iterations: u32,
+    pub variational_sweeps: u32,
+    pub variational_alpha: f32,
     /// Smallest eigenvalue of the window's structure tensor at which confidence is halved
     /// (0 = trust textureless windows as much as textured ones).
     pub texture_threshold: f32,
@@ -99,6 +107,9 @@ impl Default for FlowParams {
             smoothing_radius: 3,
             smoothing_sigma: 2.0,
             colour_sigma: 0.04,
+            variational_iterations: 2,
+            variational_sweeps: 3,
+            variational_alpha: 0.08,
             texture_threshold: 2e-5,
             normalise: Normalise::MeanStd,
         }
@@ -138,9 +149,14 @@ impl FlowParams {
         if self.select_offset > 16 {
             return bad("select offset must be at most 16");
         }
+        if !(self.variational_alpha.is_finite() && self.variational_alpha > 0.0) {
+            return bad("variational alpha must be positive");
+        }
         if self.iterations > 100
             || self.coarse_extra_iterations > 100
             || self.smoothing_iterations > 100
+            || self.variational_iterations > 100
+            || self.variational_sweeps > 100
         {
             return bad("at most 100 iterations");
         }
@@ -175,6 +191,8 @@ pub struct FlowPasses {
     fb_check: wgpu::ComputePipeline,
     fill_h: wgpu::ComputePipeline,
     fill_v: wgpu::ComputePipeline,
+    variational_prepare: wgpu::ComputePipeline,
+    variational_relax: wgpu::ComputePipeline,
     final_up: wgpu::ComputePipeline,
     normalise_partial: wgpu::ComputePipeline,
     normalise_apply: wgpu::ComputePipeline,
@@ -183,6 +201,18 @@ pub struct FlowPasses {
     host: Mutex<Option<HostIo>>,
     sparse: sparse::SparsePasses,
 }
+
+/// Over-relaxation of the red–black sweeps: faster convergence than plain Gauss–Seidel at a
+/// fixed sweep count, still stable for this (diagonally dominant) system.
+pub(crate) const VARIATIONAL_OMEGA: f32 = 1.6;
+/// Charbonnier epsilons: of the brightness residual (normalised luma, std 0.15), and of the
+/// flow gradient (pixels per pixel).
+pub(crate) const VARIATIONAL_EPS_DATA: f32 = 0.002;
+pub(crate) const VARIATIONAL_EPS_SMOOTH: f32 = 0.01;
+/// Pull (times the forward–backward confidence) of each vector towards its value before the
+/// refinement: without it the smoothness washes out the flow of 1–2 px wide structures (thin:
+/// views 36.0 → 31.6 dB); with it they keep theirs while unreliable areas are still smoothed.
+pub(crate) const VARIATIONAL_PROXIMITY: f32 = 0.5;
 
 /// Sizes of the pool: a CLI run uses one size, a sequence one or two.
 const POOL_SIZE: usize = 3;
@@ -201,6 +231,8 @@ impl PassSet for FlowPasses {
             fb_check: gpu.compute_pipeline("flow_fb_check", "main")?,
             fill_h: gpu.compute_pipeline("flow_fill", "horizontal")?,
             fill_v: gpu.compute_pipeline("flow_fill", "vertical")?,
+            variational_prepare: gpu.compute_pipeline("flow_variational_prepare", "main")?,
+            variational_relax: gpu.compute_pipeline("flow_variational_relax", "main")?,
             final_up: gpu.compute_pipeline("flow_final", "main")?,
             normalise_partial: gpu.compute_pipeline("flow_normalise", "partial")?,
             normalise_apply: gpu.compute_pipeline("flow_normalise", "apply")?,
@@ -263,6 +295,8 @@ struct LevelBinds {
     fill: [wgpu::BindGroup; 2],
     /// Buffer holding the flow before (and after) the fill (0 = `flow`, 1 = `flow_alt`).
     solved: usize,
+    /// Variational refinement of the filled flow: linearise, then the red and black sweeps.
+    variational: [wgpu::BindGroup; 3],
 }
 
 struct FlowResources {
@@ -271,6 +305,8 @@ struct FlowResources {
     order: Vec<usize>,
     pyramids: [Pyramid; 2],
     params: Vec<wgpu::Buffer>,
+    /// Variational parameters for the red (parity 0) and black (parity 1) sweeps.
+    variational_params: [wgpu::Buffer; 2],
     dirs: [Direction; 2],
     /// Per-block sums of the exposure normalisation, one buffer per image.
     partials: [wgpu::Buffer; 2],
@@ -312,6 +348,15 @@ impl FlowPasses {
                 )
             })
             .collect();
+        let variational_params = [0u32, 1].map(|parity| {
+            gpu.uniform_buffer(
+                &format!("flow variational params {parity}"),
+                &VariationalParams {
+                    parity,
+                    ..Default::default()
+                },
+            )
+        });
         let tensors = [
             gpu.storage_buffer("flow A→B tensor", work * 16),
             gpu.storage_buffer("flow B→A tensor", work * 16),
@@ -407,6 +452,24 @@ impl FlowPasses {
                         &[p, o, &confidence, tpl_l, r],
                     ),
                 ];
+                let [vp_red, vp_black] = &variational_params;
+                let variational = [
+                    gpu.bind_buffers(
+                        &label("variational prepare"),
+                        &self.variational_prepare,
+                        &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
+                    ),
+                    gpu.bind_buffers(
+                        &label("variational red"),
+                        &self.variational_relax,
+                        &[p, vp_red, &scratch, &tmp, r, o, &confidence],
+                    ),
+                    gpu.bind_buffers(
+                        &label("variational black"),
+                        &self.variational_relax,
+                        &[p, vp_black, &scratch, &tmp, r, o, &confidence],
+                    ),
+                ];
                 previous_final = Some(r);
                 levels[l] = Some(LevelBinds {
                     upsample,
@@ -414,6 +477,7 @@ impl FlowPasses {
                     fb_check: None,
                     fill,
                     solved,
+                    variational,
                 });
             }
             let full = (finest > 0).then(|| {
@@ -479,6 +543,7 @@ impl FlowPasses {
             order,
             pyramids,
             params,
+            variational_params,
             dirs,
             partials,
         }
@@ -641,6 +706,31 @@ impl FlowPasses {
                     dispatch(&mut pass, &self.fill_v, &lb.fill[1], col4(size));
                 }
             }
+            drop(pass);
+            // Only at the finest LK level: at coarser ones it also smooths flow across the edges
+            // that the finer levels' selection would otherwise recover (worse on every scene).
+            if l == finest && params.variational_iterations > 0 && params.variational_sweeps > 0 {
+                // Half the pixels per sweep: one invocation per pair along the row.
+                let half = (groups(size.0.div_ceil(2), 8), groups(size.1, 8));
+                // The fill's other buffer is free now: it keeps the flow before the refinement.
+                for dir in dirs.iter() {
+                    let solved = dir.levels[l].as_ref().expect("visited").solved;
+                    let bufs = [&dir.flow[l], &dir.flow_alt[l]];
+                    encoder.copy_buffer_to_buffer(bufs[solved], 0, bufs[1 - solved], 0, None);
+                }
+                let mut pass = pass!("flow variational");
+                for dir in dirs.iter() {
+                    let [prepare, red, black] =
+                        &dir.levels[l].as_ref().expect("visited").variational;
+                    for _ in 0..params.variational_iterations {
+                        dispatch(&mut pass, &self.variational_prepare, prepare, px(size));
+                        for _ in 0..params.variational_sweeps {
+                            dispatch(&mut pass, &self.variational_relax, red, half);
+                            dispatch(&mut pass, &self.variational_relax, black, half);
+                        }
+                    }
+                }
+            }
         }
         if dirs[0].full.is_some() {
             let mut pass = pass!("flow final upsample");
@@ -684,6 +774,20 @@ impl FlowPasses {
         };
         let res = &mut pool[index].1;
         let finest = *res.order.last().expect("at least one level");
+        for (parity, buf) in res.variational_params.iter().enumerate() {
+            let vp = VariationalParams {
+                parity: parity as u32,
+                alpha: params.variational_alpha,
+                omega: VARIATIONAL_OMEGA,
+                eps_data: VARIATIONAL_EPS_DATA,
+                eps_smooth: VARIATIONAL_EPS_SMOOTH,
+                // The fill's colour sigma: both keep one surface's flow off its neighbours.
+                inv_edge: 1.0 / (2.0 * params.colour_sigma * params.colour_sigma),
+                proximity: VARIATIONAL_PROXIMITY,
+                ..Default::default()
+            };
+            gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(&vp));
+        }
         for (l, buf) in res.params.iter().enumerate() {
             let p = FlowPasses::level_params(params, &res.sizes, finest, l);
             gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(&p));

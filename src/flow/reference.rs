@@ -1,8 +1,12 @@
-//! Plain-Rust reference of the dense LK step at one level, the same arithmetic as
-//! flow_gradients, flow_window_blur, flow_residual and flow_solve (border clamp, normalised
-//! Gaussian window, regularised solve, step clamp), for the tests to compare the GPU against.
+//! Plain-Rust references, for the tests to compare the GPU against: the dense LK step at one
+//! level, the same arithmetic as flow_gradients, flow_window_blur, flow_residual and flow_solve
+//! (border clamp, normalised Gaussian window, regularised solve, step clamp), and the
+//! variational refinement of flow_variational_prepare and flow_variational_relax.
 
-use super::FlowParams;
+use super::{
+    FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,
+    VARIATIONAL_PROXIMITY,
+};
 
 fn at<T: Copy>(v: &[T], w: u32, h: u32, x: i64, y: i64) -> T {
     let x = x.clamp(0, w as i64 - 1) as usize;
@@ -120,6 +124,112 @@ pub fn cpu_lk_level(
                 du = [du[0] * params.max_step / len, du[1] * params.max_step / len];
             }
             flow[i] = [flow[i][0] + du[0], flow[i][1] + du[1]];
+        }
+    }
+    flow
+}
+
+/// The variational refinement of `init` (template → target, with its forward–backward
+/// `confidence`) at one level: per linearisation the data terms and diffusivities at the current
+/// flow, then red–black over-relaxed sweeps, in the order the GPU runs them.
+pub fn cpu_variational(
+    template: &[f32],
+    target: &[f32],
+    w: u32,
+    h: u32,
+    init: &[[f32; 2]],
+    confidence: &[f32],
+    params: &FlowParams,
+) -> Vec<[f32; 2]> {
+    let n = (w * h) as usize;
+    let mut flow = init.to_vec();
+    let inv_edge = 1.0 / (2.0 * params.colour_sigma * params.colour_sigma);
+    let eps_s2 = VARIATIONAL_EPS_SMOOTH * VARIATIONAL_EPS_SMOOTH;
+    let eps_d2 = VARIATIONAL_EPS_DATA * VARIATIONAL_EPS_DATA;
+    for _ in 0..params.variational_iterations {
+        // (gx, gy, Iz) and (u0, diffusivity, luma) per pixel.
+        let mut terms = vec![[0.0f32; 3]; n];
+        let mut anchor = vec![[0.0f32; 4]; n];
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let i = (y * w as i64 + x) as usize;
+                let u0 = flow[i];
+                let (qx, qy) = (x as f32 + 0.5 + u0[0], y as f32 + 0.5 + u0[1]);
+                if qx >= 0.0 && qy >= 0.0 && qx <= w as f32 && qy <= h as f32 {
+                    let s = |px: f32, py: f32| bilinear(target, w, h, px, py);
+                    let gtx = 0.5 * (s(qx + 1.0, qy) - s(qx - 1.0, qy));
+                    let gty = 0.5 * (s(qx, qy + 1.0) - s(qx, qy - 1.0));
+                    let g0x = 0.5 * (at(template, w, h, x + 1, y) - at(template, w, h, x - 1, y));
+                    let g0y = 0.5 * (at(template, w, h, x, y + 1) - at(template, w, h, x, y - 1));
+                    terms[i] = [
+                        0.5 * (gtx + g0x),
+                        0.5 * (gty + g0y),
+                        s(qx, qy) - template[i],
+                    ];
+                }
+                let fx = at(&flow, w, h, x + 1, y);
+                let fy = at(&flow, w, h, x, y + 1);
+                let (dx, dy) = (
+                    [fx[0] - u0[0], fx[1] - u0[1]],
+                    [fy[0] - u0[0], fy[1] - u0[1]],
+                );
+                let grad2 = dx[0] * dx[0] + dx[1] * dx[1] + dy[0] * dy[0] + dy[1] * dy[1];
+                anchor[i] = [u0[0], u0[1], 1.0 / (grad2 + eps_s2).sqrt(), template[i]];
+            }
+        }
+        for _ in 0..params.variational_sweeps {
+            for parity in 0..2u32 {
+                for y in 0..h {
+                    for x in 0..w {
+                        if (x + y) % 2 != parity {
+                            continue;
+                        }
+                        let i = (y * w + x) as usize;
+                        let [gx, gy, iz] = terms[i];
+                        let a = anchor[i];
+                        let u = flow[i];
+                        let r = iz + gx * (u[0] - a[0]) + gy * (u[1] - a[1]);
+                        let phi = 1.0 / (r * r + eps_d2).sqrt();
+                        let mut weight_sum = 0.0;
+                        let mut nb = [0.0f32; 2];
+                        let neighbours = [
+                            (x > 0).then(|| i - 1),
+                            (x + 1 < w).then(|| i + 1),
+                            (y > 0).then(|| i - w as usize),
+                            (y + 1 < h).then(|| i + w as usize),
+                        ];
+                        for j in neighbours.into_iter().flatten() {
+                            let dc = a[3] - anchor[j][3];
+                            let c = 1.0 / (1.0 + dc * dc * inv_edge);
+                            let d = 0.5 * (a[2] + anchor[j][2]) * c * c;
+                            weight_sum += d;
+                            nb = [nb[0] + d * flow[j][0], nb[1] + d * flow[j][1]];
+                        }
+                        let alpha = params.variational_alpha;
+                        let beta = VARIATIONAL_PROXIMITY * confidence[i];
+                        let m00 = phi * gx * gx + alpha * weight_sum + beta;
+                        let m01 = phi * gx * gy;
+                        let m11 = phi * gy * gy + alpha * weight_sum + beta;
+                        let gu0 = gx * a[0] + gy * a[1] - iz;
+                        let rhs = [
+                            phi * gx * gu0 + alpha * nb[0] + beta * init[i][0],
+                            phi * gy * gu0 + alpha * nb[1] + beta * init[i][1],
+                        ];
+                        let det = m00 * m11 - m01 * m01;
+                        if det <= 1e-12 {
+                            continue;
+                        }
+                        let solved = [
+                            (m11 * rhs[0] - m01 * rhs[1]) / det,
+                            (m00 * rhs[1] - m01 * rhs[0]) / det,
+                        ];
+                        flow[i] = [
+                            u[0] + VARIATIONAL_OMEGA * (solved[0] - u[0]),
+                            u[1] + VARIATIONAL_OMEGA * (solved[1] - u[1]),
+                        ];
+                    }
+                }
+            }
         }
     }
     flow

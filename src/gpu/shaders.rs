@@ -44,6 +44,14 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("flow_fill", include_str!("../../shaders/flow_fill.wgsl")),
     (
+        "flow_variational_prepare",
+        include_str!("../../shaders/flow_variational_prepare.wgsl"),
+    ),
+    (
+        "flow_variational_relax",
+        include_str!("../../shaders/flow_variational_relax.wgsl"),
+    ),
+    (
         "flow_track_points",
         include_str!("../../shaders/flow_track_points.wgsl"),
     ),
@@ -123,6 +131,10 @@ pub const SHARED: &[(&str, &str)] = &[
     (
         "flow_params",
         include_str!("../../shaders/shared/flow_params.wgsl"),
+    ),
+    (
+        "variational_params",
+        include_str!("../../shaders/shared/variational_params.wgsl"),
     ),
     (
         "view_params",

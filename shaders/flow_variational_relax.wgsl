@@ -1,0 +1,73 @@
+// One red–black Gauss–Seidel half-sweep of the variational refinement: the pixels of one
+// checkerboard colour minimise, in place, the linearised energy
+//   phi(r²) with r = Iz + g·(u − u0)   (Charbonnier data term, reweighted from the current u)
+//   + alpha Σ_n d_pn |u − u_n|²        (total variation, diffusivity lagged from prepare,
+//                                        damped across intensity edges)
+//   + beta c |u − u_initial|²          (confident LK vectors stay near their value)
+// by its 2×2 normal equations, over-relaxed. A colour reads only the other colour's pixels,
+// which this dispatch does not write, so the result does not depend on thread order.
+#import common
+#import flow_params
+#import variational_params
+
+@group(0) @binding(0) var<uniform> params: FlowLevelParams;
+@group(0) @binding(1) var<uniform> vparams: VariationalParams;
+@group(0) @binding(2) var<storage, read> terms: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> anchor: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> flow: array<vec2<f32>>;
+// The flow before the refinement and its forward–backward confidence: consistent vectors are
+// held near where LK put them (thin structures that the smoothness would wash out).
+@group(0) @binding(5) var<storage, read> initial: array<vec2<f32>>;
+@group(0) @binding(6) var<storage, read> confidence: array<f32>;
+
+// Mean of both diffusivities, damped across an intensity edge (squared Cauchy falloff, as the fill's)
+// so that smoothing does not pull one surface's flow into a neighbour of another brightness.
+fn link(a: vec4<f32>, b: vec2<f32>) -> f32 {
+    let dc = a.w - b.y;
+    let c = 1.0 / (1.0 + dc * dc * vparams.inv_edge);
+    return 0.5 * (a.z + b.x) * c * c;
+}
+
+// Link weight and flow of the neighbour at (x, y) + (dx, dy); zero weight outside the image
+// (loads clamped, so every lane runs the same code).
+fn neighbour(a: vec4<f32>, x: i32, y: i32, inside: bool) -> vec3<f32> {
+    let j = clamp_xy(x, y, params.width, params.height);
+    let d = select(0.0, link(a, anchor[j].zw), inside);
+    return vec3<f32>(d * flow[j], d);
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let w = params.width;
+    let h = params.height;
+    // Each invocation owns the pixel of the dispatch's colour among two along the row.
+    let x = id.x * 2u + ((id.y + vparams.parity) & 1u);
+    if x >= w || id.y >= h {
+        return;
+    }
+    let i = id.y * w + x;
+    let t = terms[i];
+    let a = anchor[i];
+    let u = flow[i];
+    let g = t.xy;
+    let r = t.z + dot(g, u - a.xy);
+    let phi = 1.0 / sqrt(r * r + vparams.eps_data * vparams.eps_data);
+    let xi = i32(x);
+    let yi = i32(id.y);
+    // The neighbours are of the other colour: not written by this dispatch.
+    let n = neighbour(a, xi - 1, yi, x > 0u) + neighbour(a, xi + 1, yi, x + 1u < w)
+        + neighbour(a, xi, yi - 1, id.y > 0u) + neighbour(a, xi, yi + 1, id.y + 1u < h);
+    let alpha = vparams.alpha;
+    let beta = vparams.proximity * confidence[i];
+    // (phi g gᵀ + alpha W + beta) u = phi g (g·u0 − Iz) + alpha Σ d u_n + beta u_initial
+    let m00 = phi * g.x * g.x + alpha * n.z + beta;
+    let m01 = phi * g.x * g.y;
+    let m11 = phi * g.y * g.y + alpha * n.z + beta;
+    let rhs = phi * g * (dot(g, a.xy) - t.z) + alpha * n.xy + beta * initial[i];
+    let det = m00 * m11 - m01 * m01;
+    if det <= 1e-12 {
+        return;
+    }
+    let solved = vec2<f32>(m11 * rhs.x - m01 * rhs.y, m00 * rhs.y - m01 * rhs.x) / det;
+    flow[i] = u + vparams.omega * (solved - u);
+}
