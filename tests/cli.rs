@@ -248,6 +248,34 @@ fn flow_writes_flo_viz_and_confidence() {
     closeup::io::read_flo(dir.join("ba.flo")).unwrap();
     closeup::io::read_image(dir.join("ab.png")).unwrap();
     closeup::io::read_image(dir.join("c.png")).unwrap();
+    // The pipeline options apply to the flow command too: an unknown mode is a usage error
+    // that writes nothing, a known one runs.
+    let bad = closeup(&[
+        "flow",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        &p("bad.flo"),
+        "--colour",
+        "sometimes",
+    ]);
+    assert_one_line_error(&bad, 2);
+    assert!(!dir.join("bad.flo").exists());
+    let off = closeup(&[
+        "flow",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        &p("off.flo"),
+        "--colour",
+        "off",
+    ]);
+    assert!(
+        off.status.success(),
+        "{}",
+        String::from_utf8_lossy(&off.stderr)
+    );
+    closeup::io::read_flo(dir.join("off.flo")).unwrap();
 }
 
 #[test]

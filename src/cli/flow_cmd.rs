@@ -60,6 +60,15 @@ pub struct FlowParamArgs {
     /// Colour sigma of the edge-aware smoothing (RGB in [0, 1]).
     #[arg(long, default_value_t = FlowParams::default().colour_sigma)]
     pub flow_colour_sigma: f32,
+    /// Linearisations of the variational refinement after each level (0 = off).
+    #[arg(long, default_value_t = FlowParams::default().variational_iterations)]
+    pub flow_variational_iterations: u32,
+    /// Red-black sweeps per linearisation of the variational refinement.
+    #[arg(long, default_value_t = FlowParams::default().variational_sweeps)]
+    pub flow_variational_sweeps: u32,
+    /// Smoothness weight (total variation) of the variational refinement.
+    #[arg(long, default_value_t = FlowParams::default().variational_alpha)]
+    pub flow_variational_alpha: f32,
 }
 
 impl FlowParamArgs {
@@ -80,6 +89,9 @@ impl FlowParamArgs {
             smoothing_iterations: self.flow_smoothing_iterations,
             smoothing_radius: self.flow_smoothing_radius,
             colour_sigma: self.flow_colour_sigma,
+            variational_iterations: self.flow_variational_iterations,
+            variational_sweeps: self.flow_variational_sweeps,
+            variational_alpha: self.flow_variational_alpha,
             ..FlowParams::default()
         }
     }
@@ -107,7 +119,7 @@ pub struct FlowArgs {
     #[arg(long)]
     pub timing: bool,
     #[command(flatten)]
-    pub flow: FlowParamArgs,
+    pub pipeline: super::PipelineArgs,
 }
 
 pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
@@ -121,13 +133,16 @@ pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
             a.height
         )));
     }
-    let params = args.flow.params();
-    params
-        .validate()
-        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let options = args.pipeline.options()?;
     let renderer = global.renderer()?;
     let started = std::time::Instant::now();
-    let out = renderer.flow(&a, &b, &params)?;
+    // Colour correction (and registration, when asked) change only what the estimator sees;
+    // with registration the flow maps A to B resampled into A's frame.
+    let pair = renderer.prepare_pair(&a, &b, &options)?;
+    for w in &pair.warnings {
+        log::warn!("{w}");
+    }
+    let out = pair.flow;
     let elapsed = started.elapsed();
     io::write_flo(&args.output, &out.forward).map_err(anyhow::Error::from)?;
     if let Some(path) = &args.backward {
