@@ -47,7 +47,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             f32(accum[base + 0u]),
             f32(accum[base + 1u]),
             f32(accum[base + 2u]),
-            f32(accum[base + 3u])
+            select(f32(accum[base + 3u]), f32(wsum), params.opaque != 0u)
         ) * inv;
         let conf = f32(accum[base + 4u]) * inv;
         let cov = min(f32(wsum) / ACCUM_SCALE, 1.0);

@@ -41,7 +41,10 @@ fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
         atomicAdd(&accum[base + 0u], u32(round(colour.x * s)));
         atomicAdd(&accum[base + 1u], u32(round(colour.y * s)));
         atomicAdd(&accum[base + 2u], u32(round(colour.z * s)));
-        atomicAdd(&accum[base + 3u], u32(round(colour.w * s)));
+        // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
+        if params.opaque == 0u {
+            atomicAdd(&accum[base + 3u], u32(round(colour.w * s)));
+        }
         atomicAdd(&accum[base + 4u], u32(round(conf * s)));
         atomicAdd(&accum[base + 5u], u32(round(s)));
     }

@@ -143,7 +143,8 @@ pub struct ViewPassParams {
     pub vis_rel: f32,
     /// 0: splat by the scaled flow (views); 1: splat to a per-pixel targets buffer (close-up).
     pub target_mode: u32,
-    pub _pad1: f32,
+    /// Both images opaque: the alpha accumulator is skipped.
+    pub opaque: u32,
     pub _pad2: f32,
 }
 const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 64);

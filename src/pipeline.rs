@@ -577,6 +577,8 @@ impl Renderer {
                 conf_ba: &r.confidence_backward,
                 width: w,
                 height: h,
+                // The colour LUT maps colour channels only: alpha stays as uploaded.
+                opaque: crate::views::both_opaque(a, b),
             },
             ts,
             &options.views,

@@ -19,7 +19,8 @@ struct ViewPassParams {
     // 0: splat to p + scale·F (views); 1: splat to the per-pixel targets buffer (close-up),
     // each source pixel as a grid of sub-samples covering its magnified footprint.
     target_mode: u32,
-    _pad1: f32,
+    // Both images have alpha 1 everywhere: alpha is not accumulated (fusion writes 1).
+    opaque: u32,
     _pad2: f32,
 }
 

@@ -150,6 +150,14 @@ pub struct ViewInputs<'a> {
     pub conf_ba: &'a wgpu::Buffer,
     pub width: u32,
     pub height: u32,
+    /// Both images have alpha 1 everywhere: the splat then skips the alpha accumulator (its
+    /// sum would equal the weight's, so the output is the same bit for bit).
+    pub opaque: bool,
+}
+
+/// Whether every pixel of both images has alpha exactly 1.
+pub fn both_opaque(a: &Image, b: &Image) -> bool {
+    a.pixels.iter().chain(&b.pixels).all(|p| p[3] == 1.0)
 }
 
 /// Scratch of one size, reused across calls (every view starts by clearing what it reads).
@@ -493,6 +501,7 @@ impl ViewPasses {
         let (gx, gy) = (groups(w, 8), groups(h, 8));
         let mut gpu_params = params.gpu_params(w, h, t);
         gpu_params.target_mode = targets.is_some() as u32;
+        gpu_params.opaque = inputs.opaque as u32;
         let target_buf = targets.unwrap_or(&self.no_targets);
         let u = gpu.uniform_buffer("views params", &gpu_params);
         let depth_bind = gpu.bind_buffers(
@@ -637,6 +646,7 @@ pub(crate) struct UploadedInputs {
     pub conf_ba: wgpu::Buffer,
     pub width: u32,
     pub height: u32,
+    pub opaque: bool,
 }
 
 impl UploadedInputs {
@@ -657,6 +667,7 @@ impl UploadedInputs {
             conf_ba: gpu.storage_buffer_init("confidence B→A", confidences[1].unwrap_or(&ones)),
             width: a.width,
             height: a.height,
+            opaque: both_opaque(a, b),
         }
     }
 
@@ -670,6 +681,7 @@ impl UploadedInputs {
             conf_ba: &self.conf_ba,
             width: self.width,
             height: self.height,
+            opaque: self.opaque,
         }
     }
 }
