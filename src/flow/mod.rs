@@ -8,7 +8,9 @@
 //! regularised 2×2 solve), candidate selection (each pixel tries its neighbours' flows by a small
 //! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check
 //! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
-//! flow. One edge-aware (luma-guided, confidence-weighted) upsampling pass brings flow and
+//! flow; at the finest LK level a variational refinement (Charbonnier data term, edge-aware total
+//! variation, confident vectors held near their LK value; red–black sweeps) adds the per-pixel
+//! detail that the windows average away. One edge-aware (luma-guided, confidence-weighted) upsampling pass brings flow and
 //! confidence to full resolution. Window sums, fill and upsampling produce four pixels per
 //! invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
 //! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
