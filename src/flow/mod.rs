@@ -10,8 +10,8 @@
 //! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
 //! flow; at the finest LK level a variational refinement (Charbonnier data term, edge-aware total
 //! variation, confident vectors held near their LK value; red–black sweeps) adds the per-pixel
-//! detail that the windows average away. One edge-aware (luma-guided, confidence-weighted) upsampling pass brings flow and
-//! confidence to full resolution. Window sums, fill and upsampling produce four pixels per
+//! detail that the windows average away. One edge-aware (luma-guided, confidence-weighted)
+//! upsampling pass brings flow and confidence to full resolution. Window sums, fill and upsampling produce four pixels per
 //! invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
 //! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
 //! read back).
@@ -212,8 +212,9 @@ pub(crate) const VARIATIONAL_OMEGA: f32 = 1.6;
 pub(crate) const VARIATIONAL_EPS_DATA: f32 = 0.002;
 pub(crate) const VARIATIONAL_EPS_SMOOTH: f32 = 0.01;
 /// Pull (times the forward–backward confidence) of each vector towards its value before the
-/// refinement: without it the smoothness washes out the flow of 1–2 px wide structures (thin:
-/// views 36.0 → 31.6 dB); with it they keep theirs while unreliable areas are still smoothed.
+/// refinement: without it the smoothness washes out the flow of 1–2 px wide structures (thin
+/// scene views: 31.6 dB without, 35.1 with, 36.0 with no refinement at all); with it they keep
+/// theirs while unreliable areas are still smoothed.
 pub(crate) const VARIATIONAL_PROXIMITY: f32 = 0.5;
 
 /// Sizes of the pool: a CLI run uses one size, a sequence one or two.
@@ -297,7 +298,8 @@ struct LevelBinds {
     fill: [wgpu::BindGroup; 2],
     /// Buffer holding the flow before (and after) the fill (0 = `flow`, 1 = `flow_alt`).
     solved: usize,
-    /// Variational refinement of the filled flow: linearise, then the red and black sweeps.
+    /// Variational refinement of the filled flow: linearise, then the red and black sweeps
+    /// (recorded at the finest LK level only).
     variational: [wgpu::BindGroup; 3],
 }
 
