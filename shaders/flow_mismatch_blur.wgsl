@@ -24,18 +24,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         at(x - 4, y), at(x - 3, y), at(x - 2, y), at(x - 1, y), at(x, y), at(x + 1, y),
         at(x + 2, y), at(x + 3, y), at(x + 4, y), at(x + 5, y), at(x + 6, y), at(x + 7, y),
     );
-    let k = params.window[0];
-    let k4 = params.window[1].x;
     let base = id.y * w + id.x * 4u;
     let n = min(w - id.x * 4u, 4u);
-    dst[base] = k.x * a[4] + k.y * (a[3] + a[5]) + k.z * (a[2] + a[6]) + k.w * (a[1] + a[7]) + k4 * (a[0] + a[8]);
+    dst[base] = window_at2(a, 4u);
     if n > 1u {
-        dst[base + 1u] = k.x * a[5] + k.y * (a[4] + a[6]) + k.z * (a[3] + a[7]) + k.w * (a[2] + a[8]) + k4 * (a[1] + a[9]);
+        dst[base + 1u] = window_at2(a, 5u);
     }
     if n > 2u {
-        dst[base + 2u] = k.x * a[6] + k.y * (a[5] + a[7]) + k.z * (a[4] + a[8]) + k.w * (a[3] + a[9]) + k4 * (a[2] + a[10]);
+        dst[base + 2u] = window_at2(a, 6u);
     }
     if n > 3u {
-        dst[base + 3u] = k.x * a[7] + k.y * (a[6] + a[8]) + k.z * (a[5] + a[9]) + k.w * (a[4] + a[10]) + k4 * (a[3] + a[11]);
+        dst[base + 3u] = window_at2(a, 7u);
     }
 }

@@ -5,6 +5,7 @@
 // full-resolution size here.
 #import common
 #import flow_params
+#import flow_sample
 
 @group(0) @binding(0) var<uniform> params: FlowLevelParams;
 @group(0) @binding(1) var<storage, read> template_img: array<f32>;
@@ -25,19 +26,6 @@ fn sample_template(pos: vec2<f32>) -> f32 {
     let y0 = i32(f0.y);
     let top = mix(template_img[clamp_xy(x0, y0, w, h)], template_img[clamp_xy(x0 + 1, y0, w, h)], a.x);
     let bottom = mix(template_img[clamp_xy(x0, y0 + 1, w, h)], template_img[clamp_xy(x0 + 1, y0 + 1, w, h)], a.x);
-    return mix(top, bottom, a.y);
-}
-
-fn sample_target(pos: vec2<f32>) -> f32 {
-    let w = params.width;
-    let h = params.height;
-    let f = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
-    let f0 = floor(f);
-    let a = f - f0;
-    let x0 = i32(f0.x);
-    let y0 = i32(f0.y);
-    let top = mix(target_img[clamp_xy(x0, y0, w, h)], target_img[clamp_xy(x0 + 1, y0, w, h)], a.x);
-    let bottom = mix(target_img[clamp_xy(x0, y0 + 1, w, h)], target_img[clamp_xy(x0 + 1, y0 + 1, w, h)], a.x);
     return mix(top, bottom, a.y);
 }
 

@@ -5,6 +5,7 @@
 // around u0, so the data term is only re-linearised here (a warp per outer iteration).
 #import common
 #import flow_params
+#import flow_sample
 #import variational_params
 
 @group(0) @binding(0) var<uniform> params: FlowLevelParams;
@@ -16,23 +17,6 @@
 @group(0) @binding(5) var<storage, read_write> terms: array<vec4<f32>>;
 // Per pixel: (u0 x, u0 y, smoothness diffusivity, template luma).
 @group(0) @binding(6) var<storage, read_write> anchor: array<vec4<f32>>;
-
-fn sample_target(pos: vec2<f32>) -> f32 {
-    let w = params.width;
-    let h = params.height;
-    let f = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
-    let f0 = floor(f);
-    let a = f - f0;
-    let x0 = i32(f0.x);
-    let y0 = i32(f0.y);
-    let p00 = target_img[clamp_xy(x0, y0, w, h)];
-    let p10 = target_img[clamp_xy(x0 + 1, y0, w, h)];
-    let p01 = target_img[clamp_xy(x0, y0 + 1, w, h)];
-    let p11 = target_img[clamp_xy(x0 + 1, y0 + 1, w, h)];
-    let top = p00 + (p10 - p00) * a.x;
-    let bottom = p01 + (p11 - p01) * a.x;
-    return top + (bottom - top) * a.y;
-}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {

@@ -34,3 +34,19 @@ fn fill_weight(k: i32) -> f32 {
     let a = u32(abs(k));
     return params.fill_window[a / 4u][a % 4u];
 }
+
+// The nine-tap window centred on a[c] of twelve consecutive samples (four outputs per
+// invocation read a[0..12] and centre on 4..7), in one place for every separable window pass.
+fn window_at2(a: array<vec2<f32>, 12>, c: u32) -> vec2<f32> {
+    let k = params.window[0];
+    let k4 = params.window[1].x;
+    return k.x * a[c] + k.y * (a[c - 1u] + a[c + 1u]) + k.z * (a[c - 2u] + a[c + 2u])
+        + k.w * (a[c - 3u] + a[c + 3u]) + k4 * (a[c - 4u] + a[c + 4u]);
+}
+
+fn window_at4(a: array<vec4<f32>, 12>, c: u32) -> vec4<f32> {
+    let k = params.window[0];
+    let k4 = params.window[1].x;
+    return k.x * a[c] + k.y * (a[c - 1u] + a[c + 1u]) + k.z * (a[c - 2u] + a[c + 2u])
+        + k.w * (a[c - 3u] + a[c + 3u]) + k4 * (a[c - 4u] + a[c + 4u]);
+}

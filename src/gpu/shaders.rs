@@ -133,6 +133,10 @@ pub const SHARED: &[(&str, &str)] = &[
         include_str!("../../shaders/shared/flow_params.wgsl"),
     ),
     (
+        "flow_sample",
+        include_str!("../../shaders/shared/flow_sample.wgsl"),
+    ),
+    (
         "variational_params",
         include_str!("../../shaders/shared/variational_params.wgsl"),
     ),
