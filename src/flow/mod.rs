@@ -299,8 +299,8 @@ struct LevelBinds {
     /// Buffer holding the flow before (and after) the fill (0 = `flow`, 1 = `flow_alt`).
     solved: usize,
     /// Variational refinement of the filled flow: linearise, then the red and black sweeps
-    /// (recorded at the finest LK level only).
-    variational: [wgpu::BindGroup; 3],
+    /// (finest LK level only).
+    variational: Option<[wgpu::BindGroup; 3]>,
 }
 
 struct FlowResources {
@@ -457,23 +457,28 @@ impl FlowPasses {
                     ),
                 ];
                 let [vp_red, vp_black] = &variational_params;
-                let variational = [
-                    gpu.bind_buffers(
-                        &label("variational prepare"),
-                        &self.variational_prepare,
-                        &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
-                    ),
-                    gpu.bind_buffers(
-                        &label("variational red"),
-                        &self.variational_relax,
-                        &[p, vp_red, &scratch, &tmp, r, o, &confidence],
-                    ),
-                    gpu.bind_buffers(
-                        &label("variational black"),
-                        &self.variational_relax,
-                        &[p, vp_black, &scratch, &tmp, r, o, &confidence],
-                    ),
-                ];
+                // Only at the finest LK level: at coarser ones it also smooths flow across the
+                // edges that the finer levels' selection would otherwise recover (worse on every
+                // scene).
+                let variational = (l == finest).then(|| {
+                    [
+                        gpu.bind_buffers(
+                            &label("variational prepare"),
+                            &self.variational_prepare,
+                            &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
+                        ),
+                        gpu.bind_buffers(
+                            &label("variational red"),
+                            &self.variational_relax,
+                            &[p, vp_red, &scratch, &tmp, r, o, &confidence],
+                        ),
+                        gpu.bind_buffers(
+                            &label("variational black"),
+                            &self.variational_relax,
+                            &[p, vp_black, &scratch, &tmp, r, o, &confidence],
+                        ),
+                    ]
+                });
                 previous_final = Some(r);
                 levels[l] = Some(LevelBinds {
                     upsample,
@@ -711,9 +716,12 @@ impl FlowPasses {
                 }
             }
             drop(pass);
-            // Only at the finest LK level: at coarser ones it also smooths flow across the edges
-            // that the finer levels' selection would otherwise recover (worse on every scene).
-            if l == finest && params.variational_iterations > 0 && params.variational_sweeps > 0 {
+            let refined = dirs[0].levels[l]
+                .as_ref()
+                .expect("visited")
+                .variational
+                .is_some();
+            if refined && params.variational_iterations > 0 && params.variational_sweeps > 0 {
                 // Half the pixels per sweep: one invocation per pair along the row.
                 let half = (groups(size.0.div_ceil(2), 8), groups(size.1, 8));
                 // The fill's other buffer is free now: it keeps the flow before the refinement.
@@ -724,8 +732,10 @@ impl FlowPasses {
                 }
                 let mut pass = pass!("flow variational");
                 for dir in dirs.iter() {
-                    let [prepare, red, black] =
-                        &dir.levels[l].as_ref().expect("visited").variational;
+                    let lb = dir.levels[l].as_ref().expect("visited");
+                    let Some([prepare, red, black]) = &lb.variational else {
+                        continue;
+                    };
                     for _ in 0..params.variational_iterations {
                         dispatch(&mut pass, &self.variational_prepare, prepare, px(size));
                         for _ in 0..params.variational_sweeps {
