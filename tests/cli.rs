@@ -1,16 +1,11 @@
 //! The command line end to end: outputs, exit codes, and one-line errors for bad input.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn closeup(args: &[&str]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_closeup"));
-    cmd.args(args);
-    if std::env::var_os("CLOSEUP_ADAPTER").is_none() {
-        cmd.env("CLOSEUP_ADAPTER", "llvmpipe");
-    }
-    cmd.output().expect("run closeup")
-}
+use common::closeup_cli as closeup;
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -74,6 +74,14 @@ fn two_layers(w: u32, h: u32) -> (Image, Image, FlowField, Mask) {
     (a, b, flow, occ)
 }
 
+/// Largest difference of either component between two flows, in pixels.
+fn max_component_difference(a: &[[f32; 2]], b: &[[f32; 2]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()))
+        .fold(0.0f32, f32::max)
+}
+
 #[test]
 fn gpu_lk_step_matches_reference() {
     let r = common::renderer();
@@ -93,13 +101,7 @@ fn gpu_lk_step_matches_reference() {
     let out = r.flow(&a, &b, &params).unwrap();
     let init = vec![[0.0f32; 2]; (w * h) as usize];
     let reference = cpu_lk_level(&a.luma(), &b.luma(), w, h, &init, &params);
-    let max_err = out
-        .forward
-        .vectors
-        .iter()
-        .zip(&reference)
-        .map(|(g, c)| (g[0] - c[0]).abs().max((g[1] - c[1]).abs()))
-        .fold(0.0f32, f32::max);
+    let max_err = max_component_difference(&out.forward.vectors, &reference);
     assert!(
         max_err <= 0.05,
         "GPU vs reference LK: max error {max_err} px"
@@ -135,23 +137,13 @@ fn gpu_variational_refinement_matches_reference() {
     let (la, lb) = (a.luma(), b.luma());
     let lk = cpu_lk_level(&la, &lb, w, h, &init, &params);
     let reference = cpu_variational(&la, &lb, w, h, &lk, &out.confidence_forward, &params);
-    let max_err = out
-        .forward
-        .vectors
-        .iter()
-        .zip(&reference)
-        .map(|(g, c)| (g[0] - c[0]).abs().max((g[1] - c[1]).abs()))
-        .fold(0.0f32, f32::max);
+    let max_err = max_component_difference(&out.forward.vectors, &reference);
     assert!(
         max_err <= 0.05,
         "GPU vs reference variational refinement: max error {max_err} px"
     );
     // The refinement changed the flow, so the comparison is not the LK test again.
-    let moved = lk
-        .iter()
-        .zip(&reference)
-        .map(|(l, v)| (l[0] - v[0]).abs().max((l[1] - v[1]).abs()))
-        .fold(0.0f32, f32::max);
+    let moved = max_component_difference(&lk, &reference);
     assert!(
         moved > 0.05,
         "the refinement barely changed the flow: {moved} px"

@@ -237,13 +237,6 @@ fn overlay_tints_each_view() {
     assert!(overlay_fig4(&[]).is_err());
 }
 
-fn cli(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_closeup"))
-        .args(args)
-        .output()
-        .expect("run closeup")
-}
-
 #[test]
 fn interpolate_rejects_bad_input() {
     let dir = std::env::temp_dir().join(format!("closeup-views-cli-{}", std::process::id()));
@@ -269,7 +262,7 @@ fn interpolate_rejects_bad_input() {
         (&["interpolate", a, small, "-t", "0.5", "-o", &out], 1),
     ];
     for (args, code) in cases {
-        let r = cli(args);
+        let r = common::closeup_cli(args);
         let stderr = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(code), "{args:?}: {stderr}");
         assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");

@@ -178,13 +178,6 @@ fn golden_layers_closeup() {
     common::golden::check(&format!("zoom_layers_{W}x{H}_{}", z.s), &out.image, 1);
 }
 
-fn cli(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_closeup"))
-        .args(args)
-        .output()
-        .expect("run closeup")
-}
-
 #[test]
 fn zoom_rejects_bad_input() {
     let dir = std::env::temp_dir().join(format!("closeup-zoom-cli-{}", std::process::id()));
@@ -208,7 +201,7 @@ fn zoom_rejects_bad_input() {
         &["zoom", a, b, "--zoom", "2", "--center", "x", "-o", &out],
     ];
     for args in cases {
-        let r = cli(args);
+        let r = common::closeup_cli(args);
         let stderr = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(2), "{args:?}: {stderr}");
         assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
@@ -222,7 +215,7 @@ fn zoom_rejects_bad_input() {
     // And a good run writes every output.
     let overlay = dir.join("out_fig5.png").to_string_lossy().into_owned();
     let mask = dir.join("out_mask.png").to_string_lossy().into_owned();
-    let r = cli(&[
+    let r = common::closeup_cli(&[
         "zoom",
         a,
         b,

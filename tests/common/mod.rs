@@ -8,6 +8,17 @@ use std::sync::OnceLock;
 
 use closeup::{GpuOptions, Renderer};
 
+/// Runs the `closeup` binary on the CPU adapter (unless `CLOSEUP_ADAPTER` says otherwise), as
+/// the golden images were blessed there.
+pub fn closeup_cli(args: &[&str]) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_closeup"));
+    cmd.args(args);
+    if std::env::var_os("CLOSEUP_ADAPTER").is_none() {
+        cmd.env("CLOSEUP_ADAPTER", "llvmpipe");
+    }
+    cmd.output().expect("run closeup")
+}
+
 pub fn renderer() -> &'static Renderer {
     static RENDERER: OnceLock<Renderer> = OnceLock::new();
     RENDERER.get_or_init(|| {
