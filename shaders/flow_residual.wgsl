@@ -1,6 +1,7 @@
 // Mismatch of one LK iteration: It = target(p + u(p)) − template(p), bilinear in the target with
 // clamped borders, times the template gradient, for four pixels along a row per invocation. The
-// window blur then sums it.
+// window blur then sums it. `with_offset` also keeps It itself, (Ix·It, Iy·It, It, 0), whose
+// window mean the brightness-offset compensation of flow_solve takes out.
 #import common
 #import flow_params
 #import flow_sample
@@ -11,13 +12,23 @@
 @group(0) @binding(3) var<storage, read> grad: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> flow: array<vec2<f32>>;
 @group(0) @binding(5) var<storage, read_write> mismatch: array<vec2<f32>>;
+// Bound instead of `mismatch` by `with_offset` (each entry point has its own layout).
+@group(0) @binding(5) var<storage, read_write> mismatch_offset: array<vec4<f32>>;
+
+fn it_at(i: u32, x: u32, y: u32) -> f32 {
+    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
+    return sample_target(centre + flow[i]) - template_img[i];
+}
 
 fn one(x: u32, y: u32) {
     let i = y * params.width + x;
-    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
-    let it = sample_target(centre + flow[i]) - template_img[i];
-    let g = grad[i];
-    mismatch[i] = g * it;
+    mismatch[i] = grad[i] * it_at(i, x, y);
+}
+
+fn one_with_offset(x: u32, y: u32) {
+    let i = y * params.width + x;
+    let it = it_at(i, x, y);
+    mismatch_offset[i] = vec4<f32>(grad[i] * it, it, 0.0);
 }
 
 @compute @workgroup_size(8, 8)
@@ -29,5 +40,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = min(params.width - x, 4u);
     for (var j = 0u; j < n; j++) {
         one(x + j, id.y);
+    }
+}
+
+@compute @workgroup_size(8, 8)
+fn with_offset(@builtin(global_invocation_id) id: vec3<u32>) {
+    let x = id.x * 4u;
+    if x >= params.width || id.y >= params.height {
+        return;
+    }
+    let n = min(params.width - x, 4u);
+    for (var j = 0u; j < n; j++) {
+        one_with_offset(x + j, id.y);
     }
 }

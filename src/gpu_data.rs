@@ -47,12 +47,15 @@ pub struct FlowLevelParams {
     pub min_eigen: f32,
     /// Candidate offset of flow_select, in pixels of the level.
     pub offset: u32,
+    /// Weight of the brightness-offset compensation of the LK solve (0 = plain LK, 1 = full).
+    pub offset_weight: f32,
+    pub _pad: [u32; 3],
     /// 1-D LK window weights by |offset| 0..=4 (zero beyond the radius), normalised.
     pub window: [[f32; 4]; 5],
     /// 1-D spatial weights of the fill by |offset| 0..=8.
     pub fill_window: [[f32; 4]; 3],
 }
-const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 192);
+const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 208);
 
 /// Keep in sync with `VariationalParams` in shaders/shared/variational_params.wgsl.
 #[repr(C)]

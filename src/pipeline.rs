@@ -77,6 +77,7 @@ impl Renderer {
             Some(h) => self.apply_registration(b, h)?,
             None => b.clone(),
         };
+        let mut flow_params = options.flow.clone();
         let (flow_a, flow_b) = if options.colour.for_flow() {
             let corrected = self.colour_correct(a, &b_registered, options.colour_target)?;
             warnings.extend(
@@ -85,11 +86,15 @@ impl Renderer {
                     .into_iter()
                     .map(|f| format!("colour: {f}")),
             );
+            flow_params.offset_compensation =
+                Some(flow_params.offset_compensation.unwrap_or_else(|| {
+                    crate::flow::offset_compensation_for(&[&corrected.lut_a, &corrected.lut_b])
+                }));
             (corrected.corrected_a, corrected.corrected_b)
         } else {
             (a.clone(), b_registered.clone())
         };
-        let flow = self.flow(&flow_a, &flow_b, &options.flow)?;
+        let flow = self.flow(&flow_a, &flow_b, &flow_params)?;
         let (render_a, render_b) = if options.colour.for_output() {
             (flow_a, flow_b)
         } else {
@@ -473,8 +478,14 @@ impl Renderer {
         // The LUT fit reads back two small histograms per pair: it parameterises the frame's
         // passes, like the flow parameters, before the frame's encoder starts.
         // `None`: the image goes to the flow (and the views) as it is.
+        let mut flow_params = options.flow.clone();
         let (lut_a, lut_b) = if options.colour.for_flow() {
             let (la, lb, _, _) = self.colour_luts(a, b, options.colour_target)?;
+            flow_params.offset_compensation = Some(
+                flow_params
+                    .offset_compensation
+                    .unwrap_or_else(|| crate::flow::offset_compensation_for(&[&la, &lb])),
+            );
             let keep = |lut: crate::align::Lut| {
                 (lut != crate::align::Lut::identity(crate::align::colour::LUT_ENTRIES))
                     .then_some(lut)
@@ -545,7 +556,7 @@ impl Renderer {
             &r.luma_b,
             w,
             h,
-            &options.flow,
+            &flow_params,
             Some(&mut timer),
             &crate::flow::FlowTargets {
                 forward: &r.forward,

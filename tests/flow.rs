@@ -111,6 +111,52 @@ fn gpu_lk_step_matches_reference() {
     assert!(mean_u > 0.4, "reference flow barely moved: mean u {mean_u}");
 }
 
+/// With a brightness offset between the views (what an inexact exposure correction leaves), the
+/// offset-compensated solve matches its reference on the GPU and is what removes the bias that
+/// the offset puts into plain LK.
+#[test]
+fn offset_compensated_lk_matches_reference_and_removes_the_offset_bias() {
+    let r = common::renderer();
+    let (w, h) = (53, 41);
+    let truth = [0.7f32, -0.4];
+    let a = grey(w, h, |x, y| texture(x, y, 0.3));
+    let b = grey(w, h, |x, y| texture(x - truth[0], y - truth[1], 0.3) + 0.05);
+    let mean_error = |flow: &[[f32; 2]]| {
+        flow.iter()
+            .map(|f| ((f[0] - truth[0]).powi(2) + (f[1] - truth[1]).powi(2)).sqrt())
+            .sum::<f32>()
+            / flow.len() as f32
+    };
+    let init = vec![[0.0f32; 2]; (w * h) as usize];
+    let mut errors = Vec::new();
+    for kappa in [0.0f32, 1.0] {
+        let params = FlowParams {
+            levels: 1,
+            iterations: 4,
+            select_offset: 0,
+            smoothing_iterations: 0,
+            variational_iterations: 0,
+            offset_compensation: Some(kappa),
+            normalise: Normalise::Off,
+            ..FlowParams::default()
+        };
+        let out = r.flow(&a, &b, &params).unwrap();
+        let reference = cpu_lk_level(&a.luma(), &b.luma(), w, h, &init, &params);
+        let max_err = max_component_difference(&out.forward.vectors, &reference);
+        assert!(
+            max_err <= 0.05,
+            "offset weight {kappa}: GPU vs reference LK max error {max_err} px"
+        );
+        errors.push(mean_error(&reference));
+    }
+    assert!(
+        errors[1] < 0.5 * errors[0],
+        "compensation should remove most of the offset's bias: error {} px plain, {} px compensated",
+        errors[0],
+        errors[1]
+    );
+}
+
 #[test]
 fn gpu_variational_refinement_matches_reference() {
     let r = common::renderer();
@@ -327,4 +373,29 @@ fn record_into_matches_host_wrapper() {
         )
         .unwrap_err();
     assert!(e.to_string().contains("too small"), "{e}");
+}
+
+/// The automatic offset weight: none for an identity (or nearly identity) colour correction,
+/// full for an exposure difference, never outside [0, 1].
+#[test]
+fn automatic_offset_compensation_follows_the_colour_correction() {
+    use closeup::align::colour::{ChannelFit, Lut, LUT_ENTRIES};
+    use closeup::flow::offset_compensation_for;
+    let identity = Lut::identity(LUT_ENTRIES);
+    assert_eq!(offset_compensation_for(&[&identity, &identity]), 0.0);
+    let lut = |source: [f64; 2], target: [f64; 2]| {
+        Lut::from_fits(&[ChannelFit::fit(source, target); 3], LUT_ENTRIES)
+    };
+    // Percentiles moved by under a level (parallax changes them that much).
+    let nearly = lut([0.2, 0.8], [0.202, 0.801]);
+    assert_eq!(offset_compensation_for(&[&identity, &nearly]), 0.0);
+    // Percentiles of a darker, more contrasty exposure mapped back onto the other view's.
+    let exposure = lut([0.12, 0.6], [0.2, 0.8]);
+    assert_eq!(offset_compensation_for(&[&identity, &exposure]), 1.0);
+    let between = lut([0.2, 0.8], [0.225, 0.82]);
+    let k = offset_compensation_for(&[&between, &identity]);
+    assert!(
+        k > 0.0 && k < 1.0,
+        "a moderate correction gives a partial weight, got {k}"
+    );
 }

@@ -18,6 +18,11 @@ struct FlowLevelParams {
     min_eigen: f32,
     // Candidate offset of flow_select, in pixels of the level.
     offset: u32,
+    // Weight κ of the brightness-offset compensation in flow_solve (0 = plain LK, 1 = full).
+    offset_weight: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
     // Normalised 1-D Gaussian of the LK window by |offset| (0..=16), and the fill's spatial
     // Gaussian by |offset| (0..=8): computed once on the host, since `exp` per tap per pixel
     // dominated the whole pipeline on lavapipe.

@@ -285,6 +285,16 @@ impl Lut {
         self.channels[0].len()
     }
 
+    /// The largest |LUT(v) − v| over every entry of every channel.
+    pub fn max_change(&self) -> f32 {
+        let last = (self.entries().max(2) - 1) as f32;
+        self.channels
+            .iter()
+            .flat_map(|c| c.iter().enumerate())
+            .map(|(k, &v)| (v - k as f32 / last).abs())
+            .fold(0.0, f32::max)
+    }
+
     /// The channels one after another, as the GPU pass reads them.
     pub fn flat(&self) -> Vec<f32> {
         self.channels.concat()

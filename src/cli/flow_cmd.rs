@@ -41,6 +41,11 @@ pub struct FlowParamArgs {
     /// Regularisation added to the structure tensor.
     #[arg(long, default_value_t = FlowParams::default().regularisation)]
     pub flow_regularisation: f32,
+    /// Weight in [0, 1] of the brightness-offset compensation of the LK solve: each window's
+    /// brightness offset is solved for with its motion (0 = plain brightness constancy); auto
+    /// sets it from how far the colour correction for the flow moved the colours.
+    #[arg(long, default_value = "auto", value_name = "auto|WEIGHT", value_parser = parse_offset_compensation)]
+    pub flow_offset_compensation: OffsetCompensationArg,
     /// Offset (pixels of the level) of the neighbours whose flow each pixel tries after each
     /// level's LK (0 = no candidate selection).
     #[arg(long, default_value_t = FlowParams::default().select_offset)]
@@ -71,6 +76,21 @@ pub struct FlowParamArgs {
     pub flow_variational_alpha: f32,
 }
 
+/// `auto` (`None`) or a weight in [0, 1]; a type of its own because clap reads an `Option`
+/// field as "the flag may be absent".
+#[derive(Clone, Copy, Debug)]
+pub struct OffsetCompensationArg(pub Option<f32>);
+
+fn parse_offset_compensation(s: &str) -> Result<OffsetCompensationArg, String> {
+    if s == "auto" {
+        return Ok(OffsetCompensationArg(None));
+    }
+    match s.parse::<f32>() {
+        Ok(k) if (0.0..=1.0).contains(&k) => Ok(OffsetCompensationArg(Some(k))),
+        _ => Err(format!("'{s}' is not auto or a weight in [0, 1]")),
+    }
+}
+
 impl FlowParamArgs {
     pub fn params(&self) -> FlowParams {
         FlowParams {
@@ -82,6 +102,7 @@ impl FlowParamArgs {
             window_sigma: self.flow_window_sigma,
             iterations: self.flow_iterations,
             regularisation: self.flow_regularisation,
+            offset_compensation: self.flow_offset_compensation.0,
             coarse_extra_iterations: self.flow_coarse_extra_iterations,
             select_offset: self.flow_select_offset,
             finest_smoothing_iterations: self.flow_finest_smoothing_iterations,

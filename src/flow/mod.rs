@@ -5,7 +5,8 @@
 //! resolution by default, coarser for large images, see [`FlowParams::max_work_pixels`]), for
 //! A→B and B→A: the coarser flow upsampled, template gradients, Gaussian-windowed structure
 //! tensor (separable), warp-and-solve iterations (per-pixel mismatch, separable window sum,
-//! regularised 2×2 solve), candidate selection (each pixel tries its neighbours' flows by a small
+//! regularised 2×2 solve; with [`FlowParams::offset_compensation`] each window's brightness
+//! offset is solved for too), candidate selection (each pixel tries its neighbours' flows by a small
 //! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check
 //! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
 //! flow; at the finest LK level a variational refinement (Charbonnier data term, edge-aware total
@@ -55,6 +56,14 @@ pub struct FlowParams {
     pub coarse_extra_iterations: u32,
     /// Added to the structure tensor's diagonal so flat regions stay put.
     pub regularisation: f32,
+    /// Weight in [0, 1] of the brightness-offset compensation of every LK solve: each window's
+    /// own brightness offset is solved for along with its motion (1 = fully, 0 = plain
+    /// brightness constancy). It makes the flow blind to what a global colour correction leaves
+    /// of an exposure or tone-curve difference between the views, but where the exposures
+    /// match it only discards information (the window's mean brightness), so `None` (auto)
+    /// lets the pipeline set it from how far the colour correction moved the colours
+    /// ([`offset_compensation_for`]); a bare flow call treats auto as 0.
+    pub offset_compensation: Option<f32>,
     /// Largest update of one iteration, in pixels of the level.
     pub max_step: f32,
     /// Candidate selection after each level's LK (0 = off): every pixel also tries the flow of
@@ -100,6 +109,7 @@ impl Default for FlowParams {
             iterations: 2,
             coarse_extra_iterations: 6,
             regularisation: 5e-5,
+            offset_compensation: None,
             max_step: 2.0,
             select_offset: 12,
             refine_iterations: 0,
@@ -145,6 +155,12 @@ impl FlowParams {
         if !(self.regularisation.is_finite() && self.regularisation >= 0.0) {
             return bad("regularisation must be a non-negative number");
         }
+        if self
+            .offset_compensation
+            .is_some_and(|k| !(0.0..=1.0).contains(&k))
+        {
+            return bad("offset compensation must be in [0, 1]");
+        }
         if !(self.texture_threshold.is_finite() && self.texture_threshold >= 0.0) {
             return bad("texture threshold must be a non-negative number");
         }
@@ -185,7 +201,10 @@ pub struct FlowPasses {
     gradients: wgpu::ComputePipeline,
     blur_h: wgpu::ComputePipeline,
     blur_v: wgpu::ComputePipeline,
-    mismatch_h: wgpu::ComputePipeline,
+    blur2_h: wgpu::ComputePipeline,
+    blur2_v: wgpu::ComputePipeline,
+    residual_offset: wgpu::ComputePipeline,
+    solve_offset: wgpu::ComputePipeline,
     residual: wgpu::ComputePipeline,
     solve: wgpu::ComputePipeline,
     select: wgpu::ComputePipeline,
@@ -226,7 +245,10 @@ impl PassSet for FlowPasses {
             gradients: gpu.compute_pipeline("flow_gradients", "main")?,
             blur_h: gpu.compute_pipeline("flow_window_blur", "horizontal")?,
             blur_v: gpu.compute_pipeline("flow_window_blur", "vertical")?,
-            mismatch_h: gpu.compute_pipeline("flow_mismatch_blur", "main")?,
+            blur2_h: gpu.compute_pipeline("flow_window_blur2", "horizontal")?,
+            blur2_v: gpu.compute_pipeline("flow_window_blur2", "vertical")?,
+            residual_offset: gpu.compute_pipeline("flow_residual", "with_offset")?,
+            solve_offset: gpu.compute_pipeline("flow_solve", "with_offset")?,
             residual: gpu.compute_pipeline("flow_residual", "main")?,
             solve: gpu.compute_pipeline("flow_solve", "main")?,
             select: gpu.compute_pipeline("flow_select", "main")?,
@@ -277,15 +299,24 @@ struct FullRes {
     bind: wgpu::BindGroup,
 }
 
+/// Residual → horizontal mismatch sum → vertical sum and solve.
+struct LkStep {
+    residual: wgpu::BindGroup,
+    mismatch_h: wgpu::BindGroup,
+    solve: wgpu::BindGroup,
+}
+
 struct LkBinds {
     gradients: wgpu::BindGroup,
     tensor_h: wgpu::BindGroup,
     tensor_v: wgpu::BindGroup,
-    residual: wgpu::BindGroup,
-    mismatch_h: wgpu::BindGroup,
-    solve: wgpu::BindGroup,
-    /// Selection `flow` → `flow_alt`, and the residual and solve of the refinement on `flow_alt`.
-    select: Option<[wgpu::BindGroup; 3]>,
+    /// Window mean of the template gradient for the offset compensation: grad → tmp → mean.
+    gradient_mean_h: wgpu::BindGroup,
+    gradient_mean_v: wgpu::BindGroup,
+    /// One warp-and-solve iteration on `flow`: plain, and with the offset compensation.
+    step: [LkStep; 2],
+    /// Selection `flow` → `flow_alt`, and the refinement's iterations on `flow_alt`.
+    select: Option<(wgpu::BindGroup, [LkStep; 2])>,
 }
 
 struct LevelBinds {
@@ -370,6 +401,7 @@ impl FlowPasses {
             let (tpl, tgt) = (&pyramids[d], &pyramids[1 - d]);
             let tensor = &tensors[d];
             let grad = gpu.storage_buffer(&format!("flow {name} gradients"), work * 8);
+            let gradient_mean = gpu.storage_buffer(&format!("flow {name} gradient mean"), work * 8);
             let scratch = gpu.storage_buffer(&format!("flow {name} products"), work * 16);
             let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), work * 16);
             let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), work * 4);
@@ -391,6 +423,46 @@ impl FlowPasses {
                 let upsample = previous_final.map(|src| {
                     gpu.bind_buffers(&label("upsample"), &self.upsample, &[p, src, &flow[l]])
                 });
+                // Both variants of one iteration on `f`: the plain mismatch is two channels, the
+                // offset-compensated one four (It itself too).
+                let lk_steps = |f: &wgpu::Buffer| -> [LkStep; 2] {
+                    [
+                        LkStep {
+                            residual: gpu.bind_buffers(
+                                &label("residual"),
+                                &self.residual,
+                                &[p, tpl_l, tgt_l, &grad, f, &scratch],
+                            ),
+                            mismatch_h: gpu.bind_buffers(
+                                &label("mismatch h"),
+                                &self.blur2_h,
+                                &[p, &scratch, &tmp],
+                            ),
+                            solve: gpu.bind_buffers(
+                                &label("solve"),
+                                &self.solve,
+                                &[p, tensor, &tmp, f],
+                            ),
+                        },
+                        LkStep {
+                            residual: gpu.bind_buffers(
+                                &label("residual with offset"),
+                                &self.residual_offset,
+                                &[p, tpl_l, tgt_l, &grad, f, &scratch],
+                            ),
+                            mismatch_h: gpu.bind_buffers(
+                                &label("mismatch h with offset"),
+                                &self.blur_h,
+                                &[p, &scratch, &tmp],
+                            ),
+                            solve: gpu.bind_buffers(
+                                &label("solve with offset"),
+                                &self.solve_offset,
+                                &[p, tensor, &tmp, f, &gradient_mean],
+                            ),
+                        },
+                    ]
+                };
                 let lk = LkBinds {
                     gradients: gpu.bind_buffers(
                         &label("gradients"),
@@ -407,39 +479,26 @@ impl FlowPasses {
                         &self.blur_v,
                         &[p, &tmp, tensor],
                     ),
-                    residual: gpu.bind_buffers(
-                        &label("residual"),
-                        &self.residual,
-                        &[p, tpl_l, tgt_l, &grad, &flow[l], &scratch],
+                    gradient_mean_h: gpu.bind_buffers(
+                        &label("gradient mean h"),
+                        &self.blur2_h,
+                        &[p, &grad, &tmp],
                     ),
-                    mismatch_h: gpu.bind_buffers(
-                        &label("mismatch h"),
-                        &self.mismatch_h,
-                        &[p, &scratch, &tmp],
+                    gradient_mean_v: gpu.bind_buffers(
+                        &label("gradient mean v"),
+                        &self.blur2_v,
+                        &[p, &tmp, &gradient_mean],
                     ),
-                    solve: gpu.bind_buffers(
-                        &label("solve"),
-                        &self.solve,
-                        &[p, tensor, &tmp, &flow[l]],
-                    ),
+                    step: lk_steps(&flow[l]),
                     select: key.select.then(|| {
-                        [
+                        (
                             gpu.bind_buffers(
                                 &label("select"),
                                 &self.select,
                                 &[p, tpl_l, tgt_l, &flow[l], &flow_alt[l]],
                             ),
-                            gpu.bind_buffers(
-                                &label("refine residual"),
-                                &self.residual,
-                                &[p, tpl_l, tgt_l, &grad, &flow_alt[l], &scratch],
-                            ),
-                            gpu.bind_buffers(
-                                &label("refine solve"),
-                                &self.solve,
-                                &[p, tensor, &tmp, &flow_alt[l]],
-                            ),
-                        ]
+                            lk_steps(&flow_alt[l]),
+                        )
                     }),
                 };
                 let solved = usize::from(key.select);
@@ -586,6 +645,8 @@ impl FlowPasses {
             colour_sigma: params.colour_sigma,
             fill_sigma: params.smoothing_sigma,
             min_eigen: params.texture_threshold,
+            offset_weight: params.offset_compensation.unwrap_or(0.0),
+            _pad: [0; 3],
             // Longer jumps where the level is coarse relative to the image's structures.
             offset: if coarsest {
                 params.select_offset.max(1)
@@ -633,6 +694,11 @@ impl FlowPasses {
             ..
         } = res;
         let finest = *order.last().expect("at least one level");
+        let compensate = params.offset_compensation.unwrap_or(0.0) > 0.0;
+        let step_pipelines = [
+            [&self.residual, &self.blur2_h, &self.solve],
+            [&self.residual_offset, &self.blur_h, &self.solve_offset],
+        ];
         macro_rules! pass {
             ($name:expr) => {
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -677,16 +743,28 @@ impl FlowPasses {
                     dispatch(&mut pass, &self.gradients, &lk.gradients, row4(size));
                     dispatch(&mut pass, &self.blur_h, &lk.tensor_h, row4(size));
                     dispatch(&mut pass, &self.blur_v, &lk.tensor_v, col4(size));
+                    if compensate {
+                        dispatch(&mut pass, &self.blur2_h, &lk.gradient_mean_h, row4(size));
+                        dispatch(&mut pass, &self.blur2_v, &lk.gradient_mean_v, col4(size));
+                    }
+                }
+                let variant = usize::from(compensate);
+                let [residual, mismatch_h, solve] = step_pipelines[variant];
+                macro_rules! run {
+                    ($pass:expr, $step:expr) => {{
+                        let step: &LkStep = $step;
+                        dispatch($pass, residual, &step.residual, row4(size));
+                        dispatch($pass, mismatch_h, &step.mismatch_h, row4(size));
+                        dispatch($pass, solve, &step.solve, col4(size));
+                    }};
                 }
                 {
                     let mut pass = pass!("flow lk");
                     for _ in 0..iterations {
-                        dispatch(&mut pass, &self.residual, &lk.residual, row4(size));
-                        dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
-                        dispatch(&mut pass, &self.solve, &lk.solve, col4(size));
+                        run!(&mut pass, &lk.step[variant]);
                     }
                 }
-                if let Some([select, residual, solve]) = &lk.select {
+                if let Some((select, refine)) = &lk.select {
                     let mut pass = pass!("flow select");
                     dispatch(&mut pass, &self.select, select, px(size));
                     drop(pass);
@@ -694,9 +772,7 @@ impl FlowPasses {
                     if params.refine_iterations > 0 {
                         let mut pass = pass!("flow lk refine");
                         for _ in 0..params.refine_iterations {
-                            dispatch(&mut pass, &self.residual, residual, row4(size));
-                            dispatch(&mut pass, &self.mismatch_h, &lk.mismatch_h, row4(size));
-                            dispatch(&mut pass, &self.solve, solve, col4(size));
+                            run!(&mut pass, &refine[variant]);
                         }
                     }
                 }
@@ -1123,6 +1199,28 @@ impl HostIo {
 
 /// Confidence exp(−(e/threshold)²) below 1/e means e > threshold: the pixel counts occluded.
 pub const OCCLUDED_BELOW: f32 = 0.367_879_44;
+
+/// Largest change of the colour correction (LUT value − input, in [0, 1] units) below which the
+/// views count as equally exposed, and the further change over which the automatic
+/// offset compensation ramps up to full. Measured at 640×480: pairs without an exposure
+/// difference move at most 0.009 (parallax changes their percentiles a little: `moving`), the
+/// `exposure` scene (gain 0.75, gamma 1.25) 0.23; consecutive Big Buck Bunny frames 0.003.
+const OFFSET_COMPENSATION_FROM: f32 = 0.01;
+const OFFSET_COMPENSATION_RAMP: f32 = 0.03;
+
+/// The automatic weight of the LK offset compensation for a pair whose flow inputs went
+/// through these colour-correction LUTs (none: not corrected): 0 while the correction is
+/// (nearly) the identity, rising to 1 as it moves colours by more than a few levels. With an
+/// exposure difference the global correction is never exact and every window keeps an offset
+/// (`exposure` scene: AEPE 0.397 without compensation, 0.322 with); without one, compensation
+/// costs accuracy (`moving` B→A 0.514 → 0.726, Big Buck Bunny backward warp −0.04 dB).
+pub fn offset_compensation_for(luts: &[&crate::align::Lut]) -> f32 {
+    let moved = luts
+        .iter()
+        .map(|lut| lut.max_change())
+        .fold(0.0f32, f32::max);
+    ((moved - OFFSET_COMPENSATION_FROM) / OFFSET_COMPENSATION_RAMP).clamp(0.0, 1.0)
+}
 
 /// Exposure normalisation of the lumas before the flow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,6 +1,7 @@
 //! Plain-Rust references, for the tests to compare the GPU against: the dense LK step at one
 //! level, the same arithmetic as flow_gradients, flow_window_blur, flow_residual and flow_solve
-//! (border clamp, normalised Gaussian window, regularised solve, step clamp), and the
+//! (border clamp, normalised Gaussian window, the solve's brightness-offset compensation,
+//! regularised solve, step clamp), and the
 //! variational refinement of flow_variational_prepare and flow_variational_relax.
 
 use super::{
@@ -85,13 +86,11 @@ pub fn cpu_lk_level(
             products[i] = [gx * gx, gx * gy, gy * gy, 0.0];
         }
     }
-    let tensor = blur4(
-        &blur4(&products, w, h, &weights, true),
-        w,
-        h,
-        &weights,
-        false,
-    );
+    let window_sum = |v: &[[f32; 4]]| blur4(&blur4(v, w, h, &weights, true), w, h, &weights, false);
+    let tensor = window_sum(&products);
+    let grad4: Vec<[f32; 4]> = grad.iter().map(|g| [g[0], g[1], 0.0, 0.0]).collect();
+    let gradient_mean = window_sum(&grad4);
+    let kappa = params.offset_compensation.unwrap_or(0.0);
     let mut flow = init.to_vec();
     let lambda = params.regularisation;
     for _ in 0..params.iterations {
@@ -101,23 +100,26 @@ pub fn cpu_lk_level(
                 let i = (y * w + x) as usize;
                 let (px, py) = (x as f32 + 0.5 + flow[i][0], y as f32 + 0.5 + flow[i][1]);
                 let it = bilinear(target, w, h, px, py) - template[i];
-                mismatch[i] = [grad[i][0] * it, grad[i][1] * it, 0.0, 0.0];
+                mismatch[i] = [grad[i][0] * it, grad[i][1] * it, it, 0.0];
             }
         }
-        let b = blur4(
-            &blur4(&mismatch, w, h, &weights, true),
-            w,
-            h,
-            &weights,
-            false,
-        );
+        let sums = window_sum(&mismatch);
         for i in 0..n {
+            // The offset's elimination (flow_solve's `with_offset`); κ = 0 is plain LK.
             let g = tensor[i];
-            let (gxx, gxy, gyy) = (g[0] + lambda, g[1], g[2] + lambda);
+            let gm = gradient_mean[i];
+            let m = [gm[0] * kappa, gm[1] * kappa];
+            let b = [
+                sums[i][0] - m[0] * sums[i][2],
+                sums[i][1] - m[1] * sums[i][2],
+            ];
+            let gxx = g[0] - m[0] * gm[0] + lambda;
+            let gxy = g[1] - m[0] * gm[1];
+            let gyy = g[2] - m[1] * gm[1] + lambda;
             let det = gxx * gyy - gxy * gxy;
             let mut du = [
-                -(gyy * b[i][0] - gxy * b[i][1]) / det,
-                -(gxx * b[i][1] - gxy * b[i][0]) / det,
+                -(gyy * b[0] - gxy * b[1]) / det,
+                -(gxx * b[1] - gxy * b[0]) / det,
             ];
             let len = (du[0] * du[0] + du[1] * du[1]).sqrt();
             if len > params.max_step {

@@ -35,8 +35,8 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/flow_normalise.wgsl"),
     ),
     (
-        "flow_mismatch_blur",
-        include_str!("../../shaders/flow_mismatch_blur.wgsl"),
+        "flow_window_blur2",
+        include_str!("../../shaders/flow_window_blur2.wgsl"),
     ),
     (
         "flow_fb_check",
