@@ -1139,9 +1139,10 @@ impl Renderer {
         )?;
         io.timer.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
-        let timings = io.timer.results(gpu);
+        // The results first: their readback is what fails on a GPU error (the timer's only warns).
         let forward = to_flow(width, height, gpu.read_buffer(&io.flow[0])?);
         let backward = to_flow(width, height, gpu.read_buffer(&io.flow[1])?);
+        let timings = io.timer.results(gpu);
         let read_conf = |d: usize| -> Result<Vec<f32>> {
             let mut c: Vec<f32> = gpu.read_buffer(&io.confidence[d])?;
             c.truncate(width as usize * height as usize);
