@@ -30,17 +30,17 @@ fn at4(x: i32, y: i32) -> vec4<f32> {
 
 fn update(i: u32, b: vec2<f32>) {
     let g = tensor[i];
-    step(i, g.x, g.y, g.z, b);
+    solve_and_update(i, g.x, g.y, g.z, b);
 }
 
 fn update_with_offset(i: u32, sums: vec4<f32>) {
     let g = tensor[i];
     let mean = gradient_mean[i];
     let m = mean * params.offset_weight;
-    step(i, g.x - m.x * mean.x, g.y - m.x * mean.y, g.z - m.y * mean.y, sums.xy - m * sums.z);
+    solve_and_update(i, g.x - m.x * mean.x, g.y - m.x * mean.y, g.z - m.y * mean.y, sums.xy - m * sums.z);
 }
 
-fn step(i: u32, txx: f32, txy: f32, tyy: f32, b: vec2<f32>) {
+fn solve_and_update(i: u32, txx: f32, txy: f32, tyy: f32, b: vec2<f32>) {
     let gxx = txx + params.lambda;
     let gxy = txy;
     let gyy = tyy + params.lambda;

@@ -86,10 +86,8 @@ impl Renderer {
                     .into_iter()
                     .map(|f| format!("colour: {f}")),
             );
-            flow_params.offset_compensation =
-                Some(flow_params.offset_compensation.unwrap_or_else(|| {
-                    crate::flow::offset_compensation_for(&[&corrected.lut_a, &corrected.lut_b])
-                }));
+            flow_params =
+                flow_params.with_offset_compensation_for(&[&corrected.lut_a, &corrected.lut_b]);
             (corrected.corrected_a, corrected.corrected_b)
         } else {
             (a.clone(), b_registered.clone())
@@ -481,11 +479,7 @@ impl Renderer {
         let mut flow_params = options.flow.clone();
         let (lut_a, lut_b) = if options.colour.for_flow() {
             let (la, lb, _, _) = self.colour_luts(a, b, options.colour_target)?;
-            flow_params.offset_compensation = Some(
-                flow_params
-                    .offset_compensation
-                    .unwrap_or_else(|| crate::flow::offset_compensation_for(&[&la, &lb])),
-            );
+            flow_params = flow_params.with_offset_compensation_for(&[&la, &lb]);
             let keep = |lut: crate::align::Lut| {
                 (lut != crate::align::Lut::identity(crate::align::colour::LUT_ENTRIES))
                     .then_some(lut)

@@ -1223,6 +1223,20 @@ pub fn offset_compensation_for(luts: &[&crate::align::Lut]) -> f32 {
     ((moved - OFFSET_COMPENSATION_FROM) / OFFSET_COMPENSATION_RAMP).clamp(0.0, 1.0)
 }
 
+impl FlowParams {
+    /// These parameters with an automatic offset compensation resolved for a pair whose flow
+    /// inputs went through these colour-correction LUTs; an explicit weight is kept.
+    pub fn with_offset_compensation_for(&self, luts: &[&crate::align::Lut]) -> FlowParams {
+        FlowParams {
+            offset_compensation: Some(
+                self.offset_compensation
+                    .unwrap_or_else(|| offset_compensation_for(luts)),
+            ),
+            ..self.clone()
+        }
+    }
+}
+
 /// Exposure normalisation of the lumas before the flow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Normalise {
