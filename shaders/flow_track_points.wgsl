@@ -17,16 +17,10 @@
 @group(0) @binding(5) var<storage, read_write> state: array<vec4<f32>>;
 
 fn sample_template(pos: vec2<f32>) -> f32 {
-    let w = params.width;
-    let h = params.height;
-    let f = clamp(pos - vec2<f32>(0.5), vec2<f32>(-1.0), vec2<f32>(f32(w), f32(h)));
-    let f0 = floor(f);
-    let a = f - f0;
-    let x0 = i32(f0.x);
-    let y0 = i32(f0.y);
-    let top = mix(template_img[clamp_xy(x0, y0, w, h)], template_img[clamp_xy(x0 + 1, y0, w, h)], a.x);
-    let bottom = mix(template_img[clamp_xy(x0, y0 + 1, w, h)], template_img[clamp_xy(x0 + 1, y0 + 1, w, h)], a.x);
-    return mix(top, bottom, a.y);
+    let t = bilinear_taps(pos);
+    let top = mix(template_img[t.index.x], template_img[t.index.y], t.frac.x);
+    let bottom = mix(template_img[t.index.z], template_img[t.index.w], t.frac.x);
+    return mix(top, bottom, t.frac.y);
 }
 
 @compute @workgroup_size(64)

@@ -598,14 +598,6 @@ impl Renderer {
         gpu.queue.submit([encoder.finish()]);
         let data: Vec<[f32; 4]> = gpu.map_read(&r.staging)?;
         let timings = timer.results(gpu);
-        let images = data
-            .chunks_exact(n)
-            .map(|px| Image {
-                width: w,
-                height: h,
-                pixels: px.to_vec(),
-            })
-            .collect();
-        Ok((images, timings))
+        Ok((crate::views::unpack_images(&data, w, h), timings))
     }
 }

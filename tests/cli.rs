@@ -291,36 +291,27 @@ fn colour_and_register_bad_inputs() {
         "sideways",
     ]);
     assert_eq!(bad_to.status.code(), Some(2));
-    let malformed = dir.join("h_bad.txt");
-    std::fs::write(&malformed, "1 0 0\n0 1 0\n").unwrap();
-    let line = assert_one_line_error(
-        &closeup(&[
-            "register",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "-o",
-            o,
-            "--homography",
-            malformed.to_str().unwrap(),
-        ]),
-        1,
-    );
-    assert!(line.contains("h_bad.txt"), "{line}");
-    let singular = dir.join("h_singular.txt");
-    std::fs::write(&singular, "1 2 3\n2 4 6\n0 0 1\n").unwrap();
-    let line = assert_one_line_error(
-        &closeup(&[
-            "register",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "-o",
-            o,
-            "--homography",
-            singular.to_str().unwrap(),
-        ]),
-        1,
-    );
-    assert!(line.contains("h_singular.txt"), "{line}");
+    // A malformed (two rows) and a singular homography file.
+    for (name, text) in [
+        ("h_bad.txt", "1 0 0\n0 1 0\n"),
+        ("h_singular.txt", "1 2 3\n2 4 6\n0 0 1\n"),
+    ] {
+        let file = dir.join(name);
+        std::fs::write(&file, text).unwrap();
+        let line = assert_one_line_error(
+            &closeup(&[
+                "register",
+                a.to_str().unwrap(),
+                b.to_str().unwrap(),
+                "-o",
+                o,
+                "--homography",
+                file.to_str().unwrap(),
+            ]),
+            1,
+        );
+        assert!(line.contains(name), "{line}");
+    }
     assert!(!out.exists());
 }
 

@@ -10,21 +10,6 @@ use closeup::views::reference::cpu_view;
 use closeup::views::{overlay_fig4, ViewParams};
 use closeup::{FlowField, Image, Mask};
 
-fn gt_views(scene: &RenderedScene, ts: &[f32]) -> Vec<Image> {
-    common::renderer()
-        .views_from_flow(
-            &scene.views[0],
-            &scene.views[4],
-            &scene.flow_01,
-            &scene.flow_10,
-            None,
-            None,
-            ts,
-            &ViewParams::default(),
-        )
-        .expect("views from ground-truth flow")
-}
-
 fn mean_inner_psnr(scene: &RenderedScene, views: &[Image]) -> f64 {
     let truth = [&scene.views[1], &scene.views[2], &scene.views[3]];
     views
@@ -130,7 +115,7 @@ fn gpu_matches_reference() {
 #[test]
 fn t0_and_t1_reproduce_the_inputs() {
     let scene = render_scene("layers", 160, 120).unwrap();
-    let views = gt_views(&scene, &[0.0, 1.0]);
+    let views = common::gt_views(&scene, &[0.0, 1.0]);
     let p0 = psnr(&views[0], &scene.views[0], None);
     let p1 = psnr(&views[1], &scene.views[4], None);
     assert!(p0 >= 45.0 && p1 >= 45.0, "t=0: {p0:.2} dB, t=1: {p1:.2} dB");
@@ -161,7 +146,7 @@ fn output_is_deterministic() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut bytes = Vec::new();
     for run in 0..2 {
-        let v = gt_views(&scene, &[0.5]);
+        let v = common::gt_views(&scene, &[0.5]);
         let path = dir.join(format!("run{run}.png"));
         closeup::io::write_png(&path, &v[0]).unwrap();
         bytes.push(std::fs::read(&path).unwrap());
@@ -175,7 +160,7 @@ fn ground_truth_flow_reaches_the_floor_on_layers() {
     // Measured 44.8 dB at 640x480 (see measure_scenes_with_ground_truth_flow); at this size
     // 160x120 the floor is a regression guard set below what it measures.
     let scene = render_scene("layers", 160, 120).unwrap();
-    let views = gt_views(&scene, &[0.25, 0.5, 0.75]);
+    let views = common::gt_views(&scene, &[0.25, 0.5, 0.75]);
     let mean = mean_inner_psnr(&scene, &views);
     eprintln!("layers 160x120, ground-truth flow: mean PSNR {mean:.2} dB");
     assert!(mean >= 36.0, "mean PSNR {mean:.2} dB");
@@ -188,7 +173,7 @@ fn ground_truth_flow_reaches_the_floor_on_layers() {
 fn near_layer_stays_in_front_on_moving() {
     let (w, h) = (192, 144);
     let scene = render_scene("moving", w, h).unwrap();
-    let views = gt_views(&scene, &[0.5]);
+    let views = common::gt_views(&scene, &[0.5]);
     let truth = &scene.views[2];
     // Near-layer region at t = 0.5: the near mover's pixels of A (depth < 4) moved by half their
     // flow; a pixel counts when both A's and B's near regions agree it is near.

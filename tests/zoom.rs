@@ -48,19 +48,7 @@ fn zoom_one_reproduces_the_view() {
             ..Default::default()
         };
         let out = gt_zoom(&s, &params);
-        let view = r
-            .views_from_flow(
-                &s.views[0],
-                &s.views[4],
-                &s.flow_01,
-                &s.flow_10,
-                None,
-                None,
-                &[t],
-                &ViewParams::default(),
-            )
-            .unwrap()
-            .remove(0);
+        let view = common::gt_views(&s, &[t]).remove(0);
         assert!(!out.clamped);
         // The unmagnified targets are the view's own splat positions, so this is exact.
         assert_eq!(out.image.pixels, view.pixels, "t = {t}");

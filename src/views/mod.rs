@@ -769,16 +769,20 @@ impl Renderer {
         gpu.queue.submit([encoder.finish()]);
         let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
         let timings = timer.results(gpu);
-        let views = data
-            .chunks_exact(n)
-            .map(|px| Image {
-                width: w,
-                height: h,
-                pixels: px.to_vec(),
-            })
-            .collect();
-        Ok((views, timings))
+        Ok((unpack_images(&data, w, h), timings))
     }
+}
+
+/// Images of `width` × `height` read back one after another in one buffer.
+pub(crate) fn unpack_images(data: &[[f32; 4]], width: u32, height: u32) -> Vec<Image> {
+    let n = width as usize * height as usize;
+    data.chunks_exact(n)
+        .map(|px| Image {
+            width,
+            height,
+            pixels: px.to_vec(),
+        })
+        .collect()
 }
 
 /// The paper's Fig. 4 diagnostic: view k with channel k mod 3 set to 1 (R on the first, G on the

@@ -52,3 +52,19 @@ pub fn pattern(width: u32, height: u32, seed: f32) -> Vec<f32> {
     }
     out
 }
+
+/// A scene's views at `ts` rendered from its exact flows (A = view 0, B = view 1).
+pub fn gt_views(scene: &closeup::scene::RenderedScene, ts: &[f32]) -> Vec<closeup::Image> {
+    renderer()
+        .views_from_flow(
+            &scene.views[0],
+            &scene.views[4],
+            &scene.flow_01,
+            &scene.flow_10,
+            None,
+            None,
+            ts,
+            &closeup::views::ViewParams::default(),
+        )
+        .expect("views from ground-truth flow")
+}
