@@ -46,6 +46,11 @@ pub struct FlowParams {
     pub finest_level: u32,
     /// LK also stops at the first level (at or above `finest_level`) with at most this many
     /// pixels, so that the cost of the estimate does not grow with the image (0 = no limit).
+    /// The default keeps 1280×720 at half resolution (640×360), as DIS-medium does: on the 14
+    /// Big Buck Bunny triplets that is 38.85 dB against 38.63 at 320×180 (an 80 000 cap), for
+    /// 1.25 s more flow time per 720p pair on lavapipe; LK at full resolution scored 38.96 for
+    /// 11× the flow time. Images of up to 640×480 are unaffected (their half resolution is
+    /// smaller).
     pub max_work_pixels: u32,
     /// Gaussian window: taps each side and sigma, in pixels of the level.
     pub window_radius: u32,
@@ -103,7 +108,7 @@ impl Default for FlowParams {
             levels: 9,
             min_level_side: 8,
             finest_level: 1,
-            max_work_pixels: 80_000,
+            max_work_pixels: 250_000,
             window_radius: 4,
             window_sigma: 2.0,
             iterations: 2,
