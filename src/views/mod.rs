@@ -52,13 +52,20 @@ pub struct ViewParams {
     pub background_sigma: f32,
 }
 
+/// `tolerance_px` and `visibility_px` were 1 px. At 2 px (measured over the six scenes at 640×480
+/// and the 14 Big Buck Bunny triplets, with half-resolution LK) five scenes' views gain up to
+/// 1.4 dB with estimated flow (floor 48.7 → 49.4, flat 52.8 → 54.2; `moving` −0.06), the triplets
+/// 0.07 dB (0.21 dB with LK at 320×180), and the ground-truth-flow views stay level or gain:
+/// estimated flow's forward–backward error and parallax noise exceed 1 px far from any
+/// occlusion. A larger `depth_min_weight` (0.4) gained a little more with estimated flow but cost
+/// the exact-flow views of `moving` 3.8 dB, so it stays.
 impl Default for ViewParams {
     fn default() -> Self {
         Self {
-            tolerance_px: 1.0,
+            tolerance_px: 2.0,
             tolerance_rel: 0.1,
             depth_min_weight: 0.2,
-            visibility_px: 1.0,
+            visibility_px: 2.0,
             visibility_rel: 0.05,
             background_sigma: 1.0,
         }
