@@ -94,6 +94,10 @@ pub struct FlowParams {
     /// window-based LK averages away and smooths what LK could not resolve.
     pub variational_iterations: u32,
     pub variational_sweeps: u32,
+    /// 0.3 (was 0.08): flow AEPE lower on every scene (`moving` B→A 0.514 → 0.463 px, `thin`
+    /// 0.170 → 0.146) and the 14 Big Buck Bunny triplets +0.06 dB; views mixed (`thin` +0.6 dB,
+    /// `flat` −1.3 dB, the others within ±0.3). Larger values kept lowering AEPE but cost the
+    /// views of `flat` and `moving` more (0.6: −1.9 and −0.5 dB).
     pub variational_alpha: f32,
     /// Smallest eigenvalue of the window's structure tensor at which confidence is halved
     /// (0 = trust textureless windows as much as textured ones).
@@ -126,7 +130,7 @@ impl Default for FlowParams {
             colour_sigma: 0.04,
             variational_iterations: 2,
             variational_sweeps: 3,
-            variational_alpha: 0.08,
+            variational_alpha: 0.3,
             texture_threshold: 2e-5,
             normalise: Normalise::MeanStd,
         }
@@ -237,8 +241,8 @@ pub(crate) const VARIATIONAL_EPS_DATA: f32 = 0.002;
 pub(crate) const VARIATIONAL_EPS_SMOOTH: f32 = 0.01;
 /// Pull (times the forward–backward confidence) of each vector towards its value before the
 /// refinement: without it the smoothness washes out the flow of 1–2 px wide structures (thin
-/// scene views: 31.6 dB without, 35.1 with, 36.0 with no refinement at all); with it they keep
-/// theirs while unreliable areas are still smoothed.
+/// scene views: 31.6 dB without, 35.1 with, 36.0 with no refinement at all, measured with
+/// alpha 0.08); with it they keep theirs while unreliable areas are still smoothed.
 pub(crate) const VARIATIONAL_PROXIMITY: f32 = 0.5;
 
 /// Sizes of the pool: a CLI run uses one size, a sequence one or two.
@@ -1233,8 +1237,8 @@ const OFFSET_COMPENSATION_RAMP: f32 = 0.03;
 /// through these colour-correction LUTs (none: not corrected): 0 while the correction is
 /// (nearly) the identity, rising to 1 as it moves colours by more than a few levels. With an
 /// exposure difference the global correction is never exact and every window keeps an offset
-/// (`exposure` scene: AEPE 0.397 without compensation, 0.322 with); without one, compensation
-/// costs accuracy (`moving` B→A 0.514 → 0.726, Big Buck Bunny backward warp −0.04 dB).
+/// (`exposure` scene: AEPE 0.371 without compensation, 0.302 with); without one, compensation
+/// costs accuracy (`moving` B→A 0.463 → 0.685, Big Buck Bunny backward warp −0.04 dB).
 pub fn offset_compensation_for(luts: &[&crate::align::Lut]) -> f32 {
     let moved = luts
         .iter()
