@@ -98,6 +98,18 @@ pub struct LutParams {
 }
 const _: () = assert!(std::mem::size_of::<LutParams>() == 16);
 
+/// Keep in sync with `JointHistogramParams` in shaders/colour_joint_histogram.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct JointHistogramParams {
+    pub width: u32,
+    pub height: u32,
+    /// Bins per axis of each channel's joint histogram.
+    pub bins: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<JointHistogramParams>() == 16);
+
 /// Keep in sync with `CornerParams` in shaders/register_corners.wgsl and
 /// shaders/register_cell_best.wgsl.
 #[repr(C)]

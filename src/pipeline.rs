@@ -3,7 +3,9 @@
 
 use glam::DMat3;
 
-use crate::align::{homography_at, ColourMode, ColourTarget, RegisterMode, RegisterParams};
+use crate::align::{
+    homography_at, ColourMode, ColourRefine, ColourTarget, Lut, RegisterMode, RegisterParams,
+};
 use crate::error::{Error, Result};
 use crate::flow::{FlowOutput, FlowParams};
 use crate::sequence::{Interpolated, PairInterpolator};
@@ -18,6 +20,8 @@ pub struct PipelineOptions {
     /// Default `Flow`: the flow sees B corrected to A's colours, outputs keep their own.
     pub colour: ColourMode,
     pub colour_target: ColourTarget,
+    /// Whether the flow's colour LUTs are refined from a first flow's correspondences.
+    pub colour_refine: ColourRefine,
     /// Registration of B into A's image plane (paper §2.1).
     pub register: RegisterMode,
     pub register_params: RegisterParams,
@@ -47,7 +51,83 @@ pub struct PreparedPair {
     pub warnings: Vec<String>,
 }
 
+/// The colour LUTs the flow of a pair sees (paper §2.2, refined per DESIGN §2.1).
+pub struct FlowColour {
+    pub lut_a: Lut,
+    pub lut_b: Lut,
+    /// Whether the LUTs come from the flow-aligned refinement.
+    pub refined: bool,
+    /// Channels that fell back to the identity, a refinement that was skipped.
+    pub warnings: Vec<String>,
+}
+
+impl FlowColour {
+    /// A and B through their LUTs (an identity LUT leaves its image as it is).
+    pub fn apply(&self, renderer: &Renderer, a: &Image, b: &Image) -> Result<(Image, Image)> {
+        let through = |img: &Image, lut: &Lut| {
+            if *lut == Lut::identity(lut.entries()) {
+                Ok(img.clone())
+            } else {
+                renderer.apply_lut(img, lut)
+            }
+        };
+        Ok((through(a, &self.lut_a)?, through(b, &self.lut_b)?))
+    }
+}
+
 impl Renderer {
+    /// The flow's colour LUTs of a pair: the 3-section percentile fit, then, where
+    /// `options.colour_refine` asks for it, a first flow through those LUTs whose consistent
+    /// correspondences measure the tone curve itself (joint histograms on the GPU), which
+    /// replaces the fit. The refinement costs one more flow, so by default it runs only when
+    /// the fit says the exposures differ.
+    pub fn flow_colour(
+        &self,
+        a: &Image,
+        b: &Image,
+        options: &PipelineOptions,
+    ) -> Result<FlowColour> {
+        let (lut_a, lut_b, fits_a, fits_b) = self.colour_luts(a, b, options.colour_target)?;
+        let mut fitted = FlowColour {
+            warnings: crate::align::colour::fallback_notes(&fits_a, &fits_b),
+            lut_a,
+            lut_b,
+            refined: false,
+        };
+        if !options
+            .colour_refine
+            .wanted(&[&fitted.lut_a, &fitted.lut_b])
+        {
+            return Ok(fitted);
+        }
+        let (first_a, first_b) = fitted.apply(self, a, b)?;
+        let params = options
+            .flow
+            .with_offset_compensation_for(&[&fitted.lut_a, &fitted.lut_b]);
+        let first = self.flow(&first_a, &first_b, &params)?;
+        let joint = self.colour_joint_histograms(a, b, &first.forward, &first.occlusion_forward)?;
+        let pixels = a.width as u64 * a.height as u64;
+        match crate::align::colour_refine::refined_luts(
+            &joint,
+            options.colour_target,
+            (&fitted.lut_a, &fitted.lut_b),
+            pixels,
+        ) {
+            Ok((lut_a, lut_b)) => Ok(FlowColour {
+                lut_a,
+                lut_b,
+                refined: true,
+                warnings: Vec::new(),
+            }),
+            Err(why) => {
+                fitted
+                    .warnings
+                    .push(format!("flow-aligned refinement skipped: {why}"));
+                Ok(fitted)
+            }
+        }
+    }
+
     /// Registration, colour correction and flow both ways for one pair.
     pub fn prepare_pair(
         &self,
@@ -79,16 +159,10 @@ impl Renderer {
         };
         let mut flow_params = options.flow.clone();
         let (flow_a, flow_b) = if options.colour.for_flow() {
-            let corrected = self.colour_correct(a, &b_registered, options.colour_target)?;
-            warnings.extend(
-                corrected
-                    .fallbacks()
-                    .into_iter()
-                    .map(|f| format!("colour: {f}")),
-            );
-            flow_params =
-                flow_params.with_offset_compensation_for(&[&corrected.lut_a, &corrected.lut_b]);
-            (corrected.corrected_a, corrected.corrected_b)
+            let colour = self.flow_colour(a, &b_registered, options)?;
+            warnings.extend(colour.warnings.iter().map(|w| format!("colour: {w}")));
+            flow_params = flow_params.with_offset_compensation_for(&[&colour.lut_a, &colour.lut_b]);
+            colour.apply(self, a, &b_registered)?
         } else {
             (a.clone(), b_registered.clone())
         };
@@ -478,7 +552,11 @@ impl Renderer {
         // `None`: the image goes to the flow (and the views) as it is.
         let mut flow_params = options.flow.clone();
         let (lut_a, lut_b) = if options.colour.for_flow() {
-            let (la, lb, _, _) = self.colour_luts(a, b, options.colour_target)?;
+            let FlowColour {
+                lut_a: la,
+                lut_b: lb,
+                ..
+            } = self.flow_colour(a, b, options)?;
             flow_params = flow_params.with_offset_compensation_for(&[&la, &lb]);
             let keep = |lut: crate::align::Lut| {
                 (lut != crate::align::Lut::identity(crate::align::colour::LUT_ENTRIES))

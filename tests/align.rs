@@ -4,11 +4,13 @@
 mod common;
 
 use closeup::align::colour::{self, apply_lut_cpu, histograms_cpu, ChannelFit, Lut};
+use closeup::align::colour_refine::{joint_histograms_cpu, refined_luts, JOINT_BINS};
 use closeup::align::homography::{self, apply, from_rows, parse_homography, Match};
 use closeup::align::register::{warp_homography_cpu, FittedModel, RegisterParams};
-use closeup::align::ColourTarget;
+use closeup::align::{ColourRefine, ColourTarget};
 use closeup::eval::{backward_warp, flow_errors};
 use closeup::flow::FlowParams;
+use closeup::pipeline::PipelineOptions;
 use closeup::{Image, Mask};
 use glam::{DMat3, DVec2};
 
@@ -175,34 +177,170 @@ fn exposure_scene_colour_and_flow() {
         "MAD (mean) {before} -> {after_mean}"
     );
 
-    let params = FlowParams::default();
-    let flow_exp = r.flow(a, &corrected.corrected_b, &params).unwrap();
-    let e_exp = flow_errors(&flow_exp.forward, &scene.flow_01, Some(&scene.occ_01));
-    let raw = r.flow(a, b, &params).unwrap();
+    // The flow AEPE the pipeline gets (`--colour flow`), with the percentile fit alone and with
+    // the flow-aligned refinement that is the default for a pair whose exposures differ.
+    let raw = r.flow(a, b, &FlowParams::default()).unwrap();
     let e_raw = flow_errors(&raw.forward, &scene.flow_01, Some(&scene.occ_01));
+    let pipeline_aepe = |a: &Image, b: &Image, truth: &closeup::scene::RenderedScene, refine| {
+        let options = PipelineOptions {
+            colour_refine: refine,
+            ..PipelineOptions::for_video()
+        };
+        let pair = r.prepare_pair(a, b, &options).unwrap();
+        assert!(pair.warnings.is_empty(), "{:?}", pair.warnings);
+        flow_errors(&pair.flow.forward, &truth.flow_01, Some(&truth.occ_01)).aepe
+    };
+    let e_fitted = pipeline_aepe(a, b, &scene, ColourRefine::Off);
+    let e_refined = pipeline_aepe(a, b, &scene, ColourRefine::Auto);
     let layers = closeup::scene::render_scene("layers", 640, 480).unwrap();
-    let flow_l = r.flow(&layers.views[0], &layers.views[4], &params).unwrap();
-    let e_l = flow_errors(&flow_l.forward, &layers.flow_01, Some(&layers.occ_01));
-    eprintln!(
-        "AEPE: exposure uncorrected {:.3}, exposure corrected {:.3}, layers {:.3}",
-        e_raw.aepe, e_exp.aepe, e_l.aepe
+    let e_l = pipeline_aepe(
+        &layers.views[0],
+        &layers.views[4],
+        &layers,
+        ColourRefine::Auto,
     );
-    // Issue 4 asks for "within 10 % of layers"; that is not reached (measured 0.422 against
-    // 0.228 at 640x480 on lavapipe: the 3-section curve leaves a structured tonal residual that
-    // an exact undo of the exposure does not, 0.230). These are regression guards below what is
-    // measured: the correction must keep helping the flow, and not fall further behind layers.
-    assert!(
-        e_exp.aepe < e_raw.aepe,
-        "{} vs uncorrected {}",
-        e_exp.aepe,
+    eprintln!(
+        "AEPE: exposure uncorrected {:.3}, percentile fit {e_fitted:.3}, refined {e_refined:.3}, \
+         layers {e_l:.3}",
         e_raw.aepe
     );
     assert!(
-        e_exp.aepe <= 2.0 * e_l.aepe,
-        "{} vs {}",
-        e_exp.aepe,
-        e_l.aepe
+        e_fitted < e_raw.aepe,
+        "{e_fitted} vs uncorrected {}",
+        e_raw.aepe
     );
+    assert!(
+        e_refined < e_fitted,
+        "{e_refined} vs the fit alone {e_fitted}"
+    );
+    // Issue 4: "within 10 % of the AEPE on layers".
+    assert!(e_refined <= 1.1 * e_l, "{e_refined} vs layers {e_l}");
+}
+
+/// The joint histograms of corresponding colours: the GPU pass against its reference, and the
+/// refined LUT recovering a known tone curve from them.
+#[test]
+fn joint_histograms_match_reference_and_recover_a_tone_curve() {
+    let r = common::renderer();
+    let (w, h) = (96, 72);
+    let a = textured(w, h, 0.9);
+    // B: A moved by a known sub-pixel shift under another exposure, so each pixel of A has its
+    // partner in B at (x, y) + shift.
+    let shift = [1.25f32, -0.5];
+    let curve = |v: f32, c: usize| 0.8 * v.powf([1.3, 1.2, 0.9][c]);
+    let a_shifted = backward_warp(
+        &a,
+        &closeup::FlowField {
+            width: w,
+            height: h,
+            vectors: vec![[-shift[0], -shift[1]]; (w * h) as usize],
+        },
+    );
+    let mut b = a_shifted.clone();
+    for p in &mut b.pixels {
+        for (c, v) in p.iter_mut().take(3).enumerate() {
+            *v = curve(*v, c);
+        }
+    }
+    let flow = closeup::FlowField {
+        width: w,
+        height: h,
+        vectors: vec![shift; (w * h) as usize],
+    };
+    // Leave out a band, as the forward–backward check would.
+    let occluded = Mask {
+        width: w,
+        height: h,
+        values: (0..w * h).map(|i| (i % w) < 5).collect(),
+    };
+    let gpu = r.colour_joint_histograms(&a, &b, &flow, &occluded).unwrap();
+    let cpu = joint_histograms_cpu(&a, &b, &flow, &occluded, JOINT_BINS);
+    assert_eq!(gpu.pairs(), cpu.pairs());
+    // f32 bilinear sums may round a value across a bin edge on one side only.
+    let moved: u64 = (0..3)
+        .flat_map(|c| gpu.channels[c].iter().zip(&cpu.channels[c]))
+        .map(|(&x, &y)| x.abs_diff(y) as u64)
+        .sum();
+    assert!(
+        moved * 100 <= 3 * gpu.pairs(),
+        "{moved} of {} counts differ",
+        gpu.pairs()
+    );
+    // Pairs whose partner falls outside B, or in the left-out band, are not counted.
+    let inside = (5..w)
+        .filter(|&x| x as f32 + shift[0] <= (w - 1) as f32)
+        .count() as u64
+        * (0..h).filter(|&y| y as f32 + shift[1] >= 0.0).count() as u64;
+    assert_eq!(cpu.pairs(), inside);
+
+    let identity = Lut::identity(colour::LUT_ENTRIES);
+    let pixels = (w * h) as u64;
+    let (lut_a, lut_b) =
+        refined_luts(&gpu, ColourTarget::A, (&identity, &identity), pixels).unwrap();
+    assert_eq!(lut_a, identity);
+    for c in 0..3 {
+        assert!(
+            lut_b.channels[c].windows(2).all(|p| p[0] <= p[1]),
+            "monotone"
+        );
+        assert_eq!(lut_b.channels[c][0], 0.0);
+        assert_eq!(*lut_b.channels[c].last().unwrap(), 1.0);
+    }
+    // Over the pixels, B through the refined LUT is A's colour again.
+    let restored = apply_lut_cpu(&b, &lut_b);
+    let mut worst = 0.0f32;
+    let mut sum = 0.0f64;
+    for (p, q) in restored.pixels.iter().zip(&a_shifted.pixels) {
+        for c in 0..3 {
+            worst = worst.max((p[c] - q[c]).abs());
+            sum += (p[c] - q[c]).abs() as f64;
+        }
+    }
+    let mean = sum / (3 * w * h) as f64;
+    eprintln!("tone curve recovered: mean error {mean:.5}, worst {worst:.4}");
+    assert!(mean <= 1.5 / 255.0, "mean {mean}");
+
+    // Identical images: the refinement leaves the colours where they are.
+    let zero = closeup::FlowField::zeros(w, h);
+    let none = Mask {
+        width: w,
+        height: h,
+        values: vec![false; (w * h) as usize],
+    };
+    let same = r.colour_joint_histograms(&a, &a, &zero, &none).unwrap();
+    for target in [ColourTarget::A, ColourTarget::Mean] {
+        let (la, lb) = refined_luts(&same, target, (&identity, &identity), pixels).unwrap();
+        let change = la.max_change().max(lb.max_change());
+        assert!(
+            change <= 1.0 / 255.0,
+            "{target:?}: A = B moves colours by {change}"
+        );
+    }
+    // A flow that found no partners keeps the fit, and says why.
+    let all = Mask {
+        width: w,
+        height: h,
+        values: vec![true; (w * h) as usize],
+    };
+    let empty = r.colour_joint_histograms(&a, &b, &flow, &all).unwrap();
+    let why = refined_luts(&empty, ColourTarget::A, (&identity, &identity), pixels).unwrap_err();
+    assert!(why.contains("consistent partner"), "{why}");
+}
+
+#[test]
+fn colour_refine_mode_follows_the_fit() {
+    let identity = Lut::identity(colour::LUT_ENTRIES);
+    let fits = [ChannelFit::fit([0.1, 0.8], [0.12, 0.85]); 3];
+    let moved = Lut::from_fits(&fits, colour::LUT_ENTRIES);
+    assert!(moved.max_change() > 0.02);
+    assert!(!ColourRefine::Auto.wanted(&[&identity, &identity]));
+    assert!(ColourRefine::Auto.wanted(&[&identity, &moved]));
+    assert!(ColourRefine::On.wanted(&[&identity, &identity]));
+    assert!(!ColourRefine::Off.wanted(&[&identity, &moved]));
+    for s in ["auto", "on", "off"] {
+        assert_eq!(s.parse::<ColourRefine>().unwrap().to_string(), s);
+    }
+    assert!("yes".parse::<ColourRefine>().is_err());
 }
 
 #[test]

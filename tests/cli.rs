@@ -256,6 +256,17 @@ fn flow_writes_flo_viz_and_confidence() {
     ]);
     assert_one_line_error(&bad, 2);
     assert!(!dir.join("bad.flo").exists());
+    let bad_refine = closeup(&[
+        "flow",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        &p("bad.flo"),
+        "--colour-refine",
+        "twice",
+    ]);
+    assert_one_line_error(&bad_refine, 2);
+    assert!(!dir.join("bad.flo").exists());
     let off = closeup(&[
         "flow",
         a.to_str().unwrap(),

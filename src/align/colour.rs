@@ -370,17 +370,22 @@ pub struct ColourResult {
 impl ColourResult {
     /// Why channels fell back to the identity, for a warning (empty when none did).
     pub fn fallbacks(&self) -> Vec<String> {
-        let names = ["red", "green", "blue"];
-        let mut out = Vec::new();
-        for (img, fits) in [("A", &self.fits_a), ("B", &self.fits_b)] {
-            for (c, f) in fits.iter().enumerate() {
-                if let Some(r) = f.fallback {
-                    out.push(format!("{img} {}: {r}", names[c]));
-                }
+        fallback_notes(&self.fits_a, &self.fits_b)
+    }
+}
+
+/// Why channels of A's and B's fits fell back to the identity (empty when none did).
+pub fn fallback_notes(fits_a: &[ChannelFit; 3], fits_b: &[ChannelFit; 3]) -> Vec<String> {
+    let names = ["red", "green", "blue"];
+    let mut out = Vec::new();
+    for (img, fits) in [("A", fits_a), ("B", fits_b)] {
+        for (c, f) in fits.iter().enumerate() {
+            if let Some(r) = f.fallback {
+                out.push(format!("{img} {}: {r}", names[c]));
             }
         }
-        out
     }
+    out
 }
 
 /// Pipelines of the colour passes.

@@ -3,10 +3,12 @@
 //! camera rotation while leaving parallax intact.
 
 pub mod colour;
+pub mod colour_refine;
 pub mod essential;
 pub mod homography;
 pub mod register;
 
 pub use colour::{ChannelFit, ColourMode, ColourResult, ColourTarget, Histograms, Lut};
+pub use colour_refine::{ColourRefine, JointHistograms};
 pub use homography::{homography_at, read_homography, write_homography};
 pub use register::{FittedModel, RegisterMode, RegisterModel, RegisterParams, Registration};

@@ -139,6 +139,10 @@ pub struct PipelineArgs {
     /// Map B's colours to A's (`a`) or both to their mean (`mean`).
     #[arg(long, default_value = "a", value_name = "a|mean")]
     pub colour_to: String,
+    /// Refine the flow's colour correction from a first flow's correspondences (one more flow
+    /// per pair): `auto` when the percentile fit says the exposures differ, `on`, `off`.
+    #[arg(long, default_value = "auto", value_name = "auto|on|off")]
+    pub colour_refine: String,
     /// Registration (paper §2.1): `off`, `auto` (estimate a homography that removes camera
     /// rotation), or a homography file (3×3 row-major, x_A ~ H·x_B).
     #[arg(long, default_value = "off", value_name = "off|auto|FILE")]
@@ -157,6 +161,10 @@ impl PipelineArgs {
             .colour_to
             .parse()
             .map_err(|e: String| Failure::Usage(format!("--colour-to: {e}")))?;
+        let colour_refine = self
+            .colour_refine
+            .parse()
+            .map_err(|e: String| Failure::Usage(format!("--colour-refine: {e}")))?;
         let register: closeup::align::RegisterMode = self
             .register
             .parse()
@@ -175,6 +183,7 @@ impl PipelineArgs {
             flow,
             colour,
             colour_target,
+            colour_refine,
             register,
             ..Default::default()
         })

@@ -64,6 +64,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/colour_apply_lut.wgsl"),
     ),
     (
+        "colour_joint_histogram",
+        include_str!("../../shaders/colour_joint_histogram.wgsl"),
+    ),
+    (
         "register_corners",
         include_str!("../../shaders/register_corners.wgsl"),
     ),
