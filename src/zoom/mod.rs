@@ -38,6 +38,12 @@ const DIR_MIN_FLOW: f32 = 0.5;
 const PARALLAX_BINS: u32 = 4096;
 /// At most this many layer thresholds (8 layers) fit the uniform block.
 const MAX_THRESHOLDS: usize = 8;
+/// A valley between two parallax peaks separates layers when the smoothed histogram there falls
+/// below this share of the lower peak. Estimated flow smears a motion boundary over a few
+/// pixels, which puts a floor of in-between parallax under the valley: thin foreground (poles,
+/// wires) then fills it to just above half of its own peak (`thin`), so half would merge it
+/// into the background.
+const VALLEY_DEPTH: f64 = 0.7;
 
 /// What to synthesise and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -250,7 +256,7 @@ pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
 
 /// Thresholds between depth layers from the parallax histogram: the deepest point between each
 /// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
-/// `min_fraction` of the pixels and the valley is below half of the lower peak. At most
+/// `min_fraction` of the pixels and the valley is below [`VALLEY_DEPTH`] of the lower peak. At most
 /// [`MAX_THRESHOLDS`] (the deepest valleys), ascending.
 pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
     let k = counts.len();
@@ -300,7 +306,7 @@ pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> 
             .map(|i| (i, smooth[i]))
             .fold((p, f64::MAX), |acc, x| if x.1 < acc.1 { x } else { acc });
         let lower = smooth[p].min(smooth[q]);
-        if depth < 0.5 * lower {
+        if depth < VALLEY_DEPTH * lower {
             valleys.push((depth / lower, v));
         }
     }
