@@ -4,7 +4,8 @@
 use glam::DMat3;
 
 use crate::align::{
-    homography_at, ColourMode, ColourRefine, ColourTarget, Lut, RegisterMode, RegisterParams,
+    homography_at, ColourMode, ColourPlan, ColourRefine, ColourTarget, Lut, RegisterMode,
+    RegisterParams,
 };
 use crate::error::{Error, Result};
 use crate::flow::{FlowOutput, FlowParams};
@@ -76,11 +77,12 @@ impl FlowColour {
 }
 
 impl Renderer {
-    /// The flow's colour LUTs of a pair: the 3-section percentile fit, then, where
-    /// `options.colour_refine` asks for it, a first flow through those LUTs whose consistent
-    /// correspondences measure the tone curve itself (joint histograms on the GPU), which
-    /// replaces the fit. The refinement costs one more flow, so by default it runs only when
-    /// the fit says the exposures differ.
+    /// The flow's colour LUTs of a pair: the 3-section percentile fit, then as
+    /// `options.colour_refine` plans from it: left as it is, dropped (the exposures match, so
+    /// the fit only answers differences of content), or replaced by the flow-aligned
+    /// refinement, where a first flow through the fit gives consistent correspondences whose
+    /// joint histograms (GPU) measure the tone curve itself. The refinement costs one more
+    /// flow, so by default it runs only when the exposures differ.
     pub fn flow_colour(
         &self,
         a: &Image,
@@ -94,11 +96,18 @@ impl Renderer {
             lut_b,
             refined: false,
         };
-        if !options
-            .colour_refine
-            .wanted(&[&fitted.lut_a, &fitted.lut_b])
-        {
-            return Ok(fitted);
+        match options.colour_refine.plan(&[&fitted.lut_a, &fitted.lut_b]) {
+            ColourPlan::Fit => return Ok(fitted),
+            ColourPlan::Identity => {
+                let identity = Lut::identity(fitted.lut_a.entries());
+                return Ok(FlowColour {
+                    lut_a: identity.clone(),
+                    lut_b: identity,
+                    refined: false,
+                    warnings: fitted.warnings,
+                });
+            }
+            ColourPlan::Refine => {}
         }
         let (first_a, first_b) = fitted.apply(self, a, b)?;
         let params = options

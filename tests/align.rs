@@ -7,7 +7,7 @@ use closeup::align::colour::{self, apply_lut_cpu, histograms_cpu, ChannelFit, Lu
 use closeup::align::colour_refine::{joint_histograms_cpu, refined_luts, JOINT_BINS};
 use closeup::align::homography::{self, apply, from_rows, parse_homography, Match};
 use closeup::align::register::{warp_homography_cpu, FittedModel, RegisterParams};
-use closeup::align::{ColourRefine, ColourTarget};
+use closeup::align::{ColourPlan, ColourRefine, ColourTarget};
 use closeup::eval::{backward_warp, flow_errors};
 use closeup::flow::FlowParams;
 use closeup::pipeline::PipelineOptions;
@@ -333,10 +333,35 @@ fn colour_refine_mode_follows_the_fit() {
     let fits = [ChannelFit::fit([0.1, 0.8], [0.12, 0.85]); 3];
     let moved = Lut::from_fits(&fits, colour::LUT_ENTRIES);
     assert!(moved.max_change() > 0.02);
-    assert!(!ColourRefine::Auto.wanted(&[&identity, &identity]));
-    assert!(ColourRefine::Auto.wanted(&[&identity, &moved]));
-    assert!(ColourRefine::On.wanted(&[&identity, &identity]));
-    assert!(!ColourRefine::Off.wanted(&[&identity, &moved]));
+    let barely = Lut::from_fits(
+        &[ChannelFit::fit([0.1, 0.8], [0.102, 0.802]); 3],
+        colour::LUT_ENTRIES,
+    );
+    assert!(barely.max_change() > 0.0 && barely.max_change() < 0.01);
+    assert_eq!(
+        ColourRefine::Auto.plan(&[&identity, &identity]),
+        ColourPlan::Identity
+    );
+    assert_eq!(
+        ColourRefine::Auto.plan(&[&identity, &barely]),
+        ColourPlan::Identity
+    );
+    assert_eq!(
+        ColourRefine::Auto.plan(&[&identity, &moved]),
+        ColourPlan::Refine
+    );
+    assert_eq!(
+        ColourRefine::On.plan(&[&identity, &identity]),
+        ColourPlan::Refine
+    );
+    assert_eq!(
+        ColourRefine::Off.plan(&[&identity, &moved]),
+        ColourPlan::Fit
+    );
+    assert_eq!(
+        ColourRefine::Off.plan(&[&identity, &barely]),
+        ColourPlan::Fit
+    );
     for s in ["auto", "on", "off"] {
         assert_eq!(s.parse::<ColourRefine>().unwrap().to_string(), s);
     }

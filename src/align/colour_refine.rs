@@ -34,22 +34,37 @@ const MIN_PAIR_SHARE: f64 = 0.05;
 /// The pipeline option `--colour-refine auto|on|off`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ColourRefine {
-    /// Refine when the percentile fit moves some colour by ≥ [`EXPOSURE_DIFFERS_FROM`].
+    /// Where the percentile fit moves some colour by ≥ [`EXPOSURE_DIFFERS_FROM`], refine it;
+    /// below that the exposures match and the fit only answers the views' differences of
+    /// content, so the flow sees the images as they are.
     #[default]
     Auto,
     /// Always refine (one more flow per pair).
     On,
-    /// Keep the percentile fit.
+    /// The percentile fit as it is (the paper's correction).
     Off,
 }
 
+/// What the flow's colour correction of one pair does, decided from the percentile fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColourPlan {
+    /// No correction: the exposures match.
+    Identity,
+    /// The percentile fit.
+    Fit,
+    /// The percentile fit, then the flow-aligned refinement.
+    Refine,
+}
+
 impl ColourRefine {
-    /// Whether a pair whose percentile fit gave `luts` gets the refinement.
-    pub fn wanted(self, luts: &[&Lut]) -> bool {
+    /// The plan for a pair whose percentile fit gave `luts`.
+    pub fn plan(self, luts: &[&Lut]) -> ColourPlan {
+        let differ = luts.iter().any(|l| l.max_change() >= EXPOSURE_DIFFERS_FROM);
         match self {
-            Self::On => true,
-            Self::Off => false,
-            Self::Auto => luts.iter().any(|l| l.max_change() >= EXPOSURE_DIFFERS_FROM),
+            Self::On => ColourPlan::Refine,
+            Self::Off => ColourPlan::Fit,
+            Self::Auto if differ => ColourPlan::Refine,
+            Self::Auto => ColourPlan::Identity,
         }
     }
 }

@@ -9,6 +9,6 @@ pub mod homography;
 pub mod register;
 
 pub use colour::{ChannelFit, ColourMode, ColourResult, ColourTarget, Histograms, Lut};
-pub use colour_refine::{ColourRefine, JointHistograms};
+pub use colour_refine::{ColourPlan, ColourRefine, JointHistograms};
 pub use homography::{homography_at, read_homography, write_homography};
 pub use register::{FittedModel, RegisterMode, RegisterModel, RegisterParams, Registration};

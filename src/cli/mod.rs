@@ -139,8 +139,9 @@ pub struct PipelineArgs {
     /// Map B's colours to A's (`a`) or both to their mean (`mean`).
     #[arg(long, default_value = "a", value_name = "a|mean")]
     pub colour_to: String,
-    /// Refine the flow's colour correction from a first flow's correspondences (one more flow
-    /// per pair): `auto` when the percentile fit says the exposures differ, `on`, `off`.
+    /// What the flow's colour correction does after the percentile fit: `auto` refines it from
+    /// a first flow's correspondences (one more flow) where the exposures differ and drops it
+    /// where they match; `on` always refines; `off` keeps the fit as it is.
     #[arg(long, default_value = "auto", value_name = "auto|on|off")]
     pub colour_refine: String,
     /// Registration (paper §2.1): `off`, `auto` (estimate a homography that removes camera
