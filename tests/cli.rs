@@ -114,6 +114,35 @@ fn scene_writes_the_design_layout_and_eval_scores_it() {
     for m in ["cross-fade", "simple magnification", "zero flow"] {
         assert!(methods.contains(&m), "{m} missing from {methods:?}");
     }
+    // The pipeline options reach the scored pipeline: without candidate selection the flow's
+    // AEPE changes; an unknown option value is a usage error.
+    let closeup_aepe = |json: &serde_json::Value| -> Vec<f64> {
+        json["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["task"] == "flow" && r["method"] == "closeup")
+            .map(|r| r["aepe"].as_f64().unwrap())
+            .collect()
+    };
+    let out = closeup(&[
+        "eval",
+        scene.to_str().unwrap(),
+        "--json",
+        "--flow-select-offset",
+        "0",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let no_select: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (default, changed) = (closeup_aepe(&json), closeup_aepe(&no_select));
+    assert_eq!(default.len(), 2);
+    assert_ne!(default, changed);
+    let bad = closeup(&["eval", scene.to_str().unwrap(), "--colour", "sometimes"]);
+    assert_one_line_error(&bad, 2);
 }
 
 #[test]
