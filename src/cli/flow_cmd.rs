@@ -74,6 +74,10 @@ pub struct FlowParamArgs {
     /// Smoothness weight (total variation) of the variational refinement.
     #[arg(long, default_value_t = FlowParams::default().variational_alpha)]
     pub flow_variational_alpha: f32,
+    /// Smallest eigenvalue of a window's structure tensor at which its confidence is halved
+    /// (0 = textureless windows count as much as textured ones).
+    #[arg(long, default_value_t = FlowParams::default().texture_threshold)]
+    pub flow_texture_threshold: f32,
 }
 
 /// `auto` (`None`) or a weight in [0, 1]; a type of its own because clap reads an `Option`
@@ -113,6 +117,7 @@ impl FlowParamArgs {
             variational_iterations: self.flow_variational_iterations,
             variational_sweeps: self.flow_variational_sweeps,
             variational_alpha: self.flow_variational_alpha,
+            texture_threshold: self.flow_texture_threshold,
             ..FlowParams::default()
         }
     }
