@@ -1,7 +1,8 @@
 //! Close-up scores on the synthetic scenes: per scene, the mean PSNR over its zooms of simple
 //! magnification of the true view at t, of the close-up from estimated flow and from the exact
 //! flow. `cargo run --release --example zoom_eval -- [WxH] [scene ...]`; ZOOM_CLOSING and
-//! ZOOM_SMOOTH override the closing and smoothing radii (for ablations).
+//! ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the smallest share of
+//! the pixels a parallax layer needs (for ablations).
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
 use closeup::flow::FlowParams;
@@ -54,6 +55,10 @@ fn main() -> anyhow::Result<()> {
                 t: z.t as f32,
                 closing_radius: env("ZOOM_CLOSING"),
                 smooth_radius: env("ZOOM_SMOOTH"),
+                min_layer_fraction: std::env::var("ZOOM_MIN_LAYER")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(ZoomParams::default().min_layer_fraction),
                 ..Default::default()
             };
             let mid = data.view_at(z.t).expect("view at t");
