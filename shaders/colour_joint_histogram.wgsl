@@ -1,9 +1,9 @@
-// Joint histograms of corresponding colours for the flow-aligned colour refinement (DESIGN §2.1):
-// every pixel of A that passed the forward–backward check is paired with B sampled (bilinearly)
-// where the flow takes it, and the pair (B value, A value) is counted per channel. The host reads
-// the conditional medians of A given B off these counts, which is the tone curve between the two
-// exposures measured on the scene itself rather than guessed from two percentiles. Integer
-// atomics keep the counts exact and independent of scheduling order.
+// Joint histograms of corresponding colours for the flow-aligned colour refinement (beyond
+// DESIGN §2.1): every pixel of A that passed the forward–backward check is paired with B,
+// sampled bilinearly where the flow takes it, and the pair (B value, A value) is counted per
+// channel. The host reads the conditional medians of A given B off these counts, which is the
+// tone curve between the two exposures measured on the scene itself rather than guessed from two
+// percentiles. Integer atomics keep the counts exact and independent of scheduling order.
 
 // Keep in sync with `JointHistogramParams` in src/gpu_data.rs.
 struct JointHistogramParams {

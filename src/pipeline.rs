@@ -52,7 +52,7 @@ pub struct PreparedPair {
     pub warnings: Vec<String>,
 }
 
-/// The colour LUTs the flow of a pair sees (paper §2.2, refined per DESIGN §2.1).
+/// The colour LUTs the flow of a pair sees (paper §2.2, then src/align/colour_refine.rs).
 pub struct FlowColour {
     pub lut_a: Lut,
     pub lut_b: Lut,
