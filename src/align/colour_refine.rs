@@ -1,11 +1,12 @@
-//! Flow-aligned colour refinement, beyond the paper's §2.2 and DESIGN §2.1. The 3-section
-//! curve matches two percentiles of each channel and guesses the rest of the tone curve; between
-//! two exposures of one scene its residual is structured (it bends where the true curve does not) and it biases
-//! the flow. Once a first flow exists, the scene itself says what the curve is: every pixel of A
-//! that passes the forward–backward check has a partner in B, and the median of A's values over
-//! the partners of one value of B is the tone curve at that value. The pairs are counted on the
-//! GPU into per-channel joint histograms; the host takes the conditional medians, makes them
-//! monotone (weighted pool-adjacent-violators) and samples a LUT with F(0) = 0 and F(1) = 1.
+//! Flow-aligned colour refinement, beyond the paper's §2.2 and DESIGN §2.1. The 3-section curve
+//! matches two percentiles of each channel and guesses the rest of the tone curve; between two
+//! exposures of one scene its residual is structured (it bends where the true curve does not) and
+//! it biases the flow. Once a first flow exists, the scene itself says what the curve is: every
+//! pixel of A that passes the forward–backward check has a partner in B, and the median of A's
+//! values over the partners of one value of B is the tone curve at that value. The pairs are
+//! counted on the GPU into per-channel joint histograms; the host takes the conditional medians,
+//! makes them monotone (weighted pool-adjacent-violators) and samples a LUT with F(0) = 0 and F(1)
+//! = 1.
 
 use std::fmt;
 use std::str::FromStr;
