@@ -5,8 +5,8 @@
 //! pixel of A that passes the forward–backward check has a partner in B, and the median of A's
 //! values over the partners of one value of B is the tone curve at that value. The pairs are
 //! counted on the GPU into per-channel joint histograms; the host takes the conditional medians,
-//! makes them monotone (weighted pool-adjacent-violators) and samples a LUT with F(0) = 0 and F(1)
-//! = 1.
+//! makes them monotone (weighted pool-adjacent-violators) and samples a LUT anchored at F(0) = 0
+//! and F(1) = 1.
 
 use std::fmt;
 use std::str::FromStr;
