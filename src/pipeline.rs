@@ -122,12 +122,21 @@ impl Renderer {
             (&fitted.lut_a, &fitted.lut_b),
             pixels,
         ) {
-            Ok((lut_a, lut_b)) => Ok(FlowColour {
-                lut_a,
-                lut_b,
-                refined: true,
-                warnings: Vec::new(),
-            }),
+            Ok((lut_a, lut_b)) => {
+                log::info!(
+                    "colour: tone curve measured on {} consistent pixel pairs (moves colours by \
+                     up to {:.3}; the percentile fit by {:.3})",
+                    joint.pairs(),
+                    lut_a.max_change().max(lut_b.max_change()),
+                    fitted.lut_a.max_change().max(fitted.lut_b.max_change())
+                );
+                Ok(FlowColour {
+                    lut_a,
+                    lut_b,
+                    refined: true,
+                    warnings: Vec::new(),
+                })
+            }
             Err(why) => {
                 fitted
                     .warnings
