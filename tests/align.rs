@@ -316,6 +316,11 @@ fn joint_histograms_match_reference_and_recover_a_tone_curve() {
             "{target:?}: A = B moves colours by {change}"
         );
     }
+    // Inputs of different sizes are an error, not a panic.
+    let short = closeup::FlowField::zeros(w, h - 1);
+    assert!(r
+        .colour_joint_histograms(&a, &b, &short, &occluded)
+        .is_err());
     // A flow that found no partners keeps the fit, and says why.
     let all = Mask {
         width: w,

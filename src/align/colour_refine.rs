@@ -327,13 +327,14 @@ impl Renderer {
             && b.pixels.len() == n
             && flow.vectors.len() == n
             && occluded.values.len() == n;
-        if !sizes_match {
+        if !sizes_match || w < 2 || h < 2 {
             return Err(Error::Invalid(format!(
-                "colour refinement: images, flow and mask must all be {w}x{h}"
+                "colour refinement: images, flow and mask must all be {w}x{h}, at least 2x2"
             )));
         }
         let gpu = self.gpu();
-        gpu.check_size(w, h, 2)?;
+        // The RGBA images are the largest buffers: 16 bytes a pixel.
+        gpu.check_size(w, h, 16)?;
         let passes = self.pass_set::<ColourRefinePasses>()?;
         let bins = JOINT_BINS;
         let params = gpu.uniform_buffer(
