@@ -329,7 +329,7 @@ fn joint_histograms_match_reference_and_recover_a_tone_curve() {
     };
     let empty = r.colour_joint_histograms(&a, &b, &flow, &all).unwrap();
     let why = refined_luts(&empty, ColourTarget::A, (&identity, &identity), pixels).unwrap_err();
-    assert!(why.contains("consistent partner"), "{why}");
+    assert!(why.contains("too few consistent pixel pairs"), "{why}");
 }
 
 #[test]

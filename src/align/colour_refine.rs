@@ -264,7 +264,8 @@ pub fn refined_luts(
     let needed = MIN_PAIRS.max((MIN_PAIR_SHARE * pixels as f64) as u64);
     if pairs < needed {
         return Err(format!(
-            "only {pairs} of {pixels} pixels have a consistent partner (needs {needed})"
+            "too few consistent pixel pairs to measure the tone curve: {pairs} of {pixels} \
+             pixels (needs {needed})"
         ));
     }
     let bins = joint.bins as usize;
