@@ -56,8 +56,6 @@ pub struct PreparedPair {
 pub struct FlowColour {
     pub lut_a: Lut,
     pub lut_b: Lut,
-    /// Whether the LUTs come from the flow-aligned refinement.
-    pub refined: bool,
     /// Channels that fell back to the identity, a refinement that was skipped.
     pub warnings: Vec<String>,
 }
@@ -94,7 +92,6 @@ impl Renderer {
             warnings: crate::align::colour::fallback_notes(&fits_a, &fits_b),
             lut_a,
             lut_b,
-            refined: false,
         };
         match options.colour_refine.plan(&[&fitted.lut_a, &fitted.lut_b]) {
             ColourPlan::Fit => return Ok(fitted),
@@ -103,7 +100,6 @@ impl Renderer {
                 return Ok(FlowColour {
                     lut_a: identity.clone(),
                     lut_b: identity,
-                    refined: false,
                     warnings: fitted.warnings,
                 });
             }
@@ -133,7 +129,6 @@ impl Renderer {
                 Ok(FlowColour {
                     lut_a,
                     lut_b,
-                    refined: true,
                     warnings: Vec::new(),
                 })
             }

@@ -228,31 +228,26 @@ fn joint_histograms_match_reference_and_recover_a_tone_curve() {
     // partner in B at (x, y) + shift.
     let shift = [1.25f32, -0.5];
     let curve = |v: f32, c: usize| 0.8 * v.powf([1.3, 1.2, 0.9][c]);
-    let a_shifted = backward_warp(
-        &a,
-        &closeup::FlowField {
-            width: w,
-            height: h,
-            vectors: vec![[-shift[0], -shift[1]]; (w * h) as usize],
-        },
-    );
+    let uniform_flow = |v: [f32; 2]| closeup::FlowField {
+        width: w,
+        height: h,
+        vectors: vec![v; (w * h) as usize],
+    };
+    let a_shifted = backward_warp(&a, &uniform_flow([-shift[0], -shift[1]]));
     let mut b = a_shifted.clone();
     for p in &mut b.pixels {
         for (c, v) in p.iter_mut().take(3).enumerate() {
             *v = curve(*v, c);
         }
     }
-    let flow = closeup::FlowField {
-        width: w,
-        height: h,
-        vectors: vec![shift; (w * h) as usize],
-    };
+    let flow = uniform_flow(shift);
     // Leave out a band, as the forward–backward check would.
-    let occluded = Mask {
+    let mask = |left_out: &dyn Fn(u32) -> bool| Mask {
         width: w,
         height: h,
-        values: (0..w * h).map(|i| (i % w) < 5).collect(),
+        values: (0..w * h).map(left_out).collect(),
     };
+    let occluded = mask(&|i| (i % w) < 5);
     let gpu = r.colour_joint_histograms(&a, &b, &flow, &occluded).unwrap();
     let cpu = joint_histograms_cpu(&a, &b, &flow, &occluded, JOINT_BINS);
     assert_eq!(gpu.pairs(), cpu.pairs());
@@ -302,11 +297,7 @@ fn joint_histograms_match_reference_and_recover_a_tone_curve() {
 
     // Identical images: the refinement leaves the colours where they are.
     let zero = closeup::FlowField::zeros(w, h);
-    let none = Mask {
-        width: w,
-        height: h,
-        values: vec![false; (w * h) as usize],
-    };
+    let none = mask(&|_| false);
     let same = r.colour_joint_histograms(&a, &a, &zero, &none).unwrap();
     for target in [ColourTarget::A, ColourTarget::Mean] {
         let (la, lb) = refined_luts(&same, target, (&identity, &identity), pixels).unwrap();
@@ -322,11 +313,7 @@ fn joint_histograms_match_reference_and_recover_a_tone_curve() {
         .colour_joint_histograms(&a, &b, &short, &occluded)
         .is_err());
     // A flow that found no partners keeps the fit, and says why.
-    let all = Mask {
-        width: w,
-        height: h,
-        values: vec![true; (w * h) as usize],
-    };
+    let all = mask(&|_| true);
     let empty = r.colour_joint_histograms(&a, &b, &flow, &all).unwrap();
     let why = refined_luts(&empty, ColourTarget::A, (&identity, &identity), pixels).unwrap_err();
     assert!(why.contains("too few consistent pixel pairs"), "{why}");
