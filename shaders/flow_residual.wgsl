@@ -1,6 +1,8 @@
 // Mismatch of one LK iteration: It = target(p + u(p)) − template(p), bilinear in the target with
 // clamped borders, times the template gradient, for four pixels along a row per invocation. The
-// window blur then sums it. `with_offset` also keeps It itself, (Ix·It, Iy·It, It, 0), whose
+// window blur then sums it. Where p + u(p) leaves the image there is no observation (It = 0):
+// matched against the replicated border, a pixel that leaves the frame would otherwise be pushed
+// further out at every iteration and level (−120 px for a true −20 at the edge of a pan). `with_offset` also keeps It itself, (Ix·It, Iy·It, It, 0), whose
 // window mean the brightness-offset compensation of flow_solve takes out.
 #import common
 #import flow_params
@@ -16,8 +18,12 @@
 @group(0) @binding(5) var<storage, read_write> mismatch_offset: array<vec4<f32>>;
 
 fn it_at(i: u32, x: u32, y: u32) -> f32 {
-    let centre = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5);
-    return sample_target(centre + flow[i]) - template_img[i];
+    let q = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5) + flow[i];
+    // The same test as flow_fb_check's and the variational data term's.
+    if q.x < 0.0 || q.y < 0.0 || q.x > f32(params.width) || q.y > f32(params.height) {
+        return 0.0;
+    }
+    return sample_target(q) - template_img[i];
 }
 
 fn one(x: u32, y: u32) {

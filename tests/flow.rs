@@ -227,6 +227,39 @@ fn two_layer_scene_accuracy_floor() {
     );
 }
 
+/// A pan: everything moves 20 px left, so the leftmost 20 columns of A leave the frame in B.
+/// Those pixels have nothing to match; their flow must stay that of the surface they belong to
+/// (what a view at t splats them by), not run away from the border: matched against the
+/// replicated border column, LK used to push them out by 40–120 px. Measured at 160×120: mean
+/// error 1.34 px, worst 5.1 (before: 8.3 and 46). They freeze where their window leaves the
+/// frame and the fill brings the inner flow only a few pixels out, hence the loose bounds.
+#[test]
+fn pixels_leaving_the_frame_keep_their_surface_flow() {
+    let r = common::renderer();
+    let (w, h) = (160, 120);
+    let shift = 20.0;
+    let a = grey(w, h, |x, y| texture(x, y, 1.1));
+    let b = grey(w, h, |x, y| texture(x + shift, y, 1.1));
+    let out = r.flow(&a, &b, &FlowParams::default()).unwrap();
+    let (mut sum, mut worst, mut n) = (0.0f32, 0.0f32, 0);
+    for y in 0..h {
+        for x in 0..shift as u32 {
+            let f = out.forward.vectors[(y * w + x) as usize];
+            let e = ((f[0] + shift).powi(2) + f[1].powi(2)).sqrt();
+            sum += e;
+            worst = worst.max(e);
+            n += 1;
+        }
+    }
+    let mean = sum / n as f32;
+    eprintln!("pan of {shift} px: leaving pixels' flow error mean {mean:.3} px, worst {worst:.3}");
+    assert!(mean < 2.5, "mean error {mean} px where A leaves the frame");
+    assert!(
+        worst < 10.0,
+        "worst error {worst} px where A leaves the frame"
+    );
+}
+
 #[test]
 fn flow_is_bit_identical_across_runs() {
     let r = common::renderer();

@@ -99,7 +99,13 @@ pub fn cpu_lk_level(
             for x in 0..w {
                 let i = (y * w + x) as usize;
                 let (px, py) = (x as f32 + 0.5 + flow[i][0], y as f32 + 0.5 + flow[i][1]);
-                let it = bilinear(target, w, h, px, py) - template[i];
+                // No observation where the target leaves the image (flow_residual).
+                let inside = px >= 0.0 && py >= 0.0 && px <= w as f32 && py <= h as f32;
+                let it = if inside {
+                    bilinear(target, w, h, px, py) - template[i]
+                } else {
+                    0.0
+                };
                 mismatch[i] = [grad[i][0] * it, grad[i][1] * it, it, 0.0];
             }
         }
