@@ -4,7 +4,8 @@
 //! GPU), Gaussian pyramids; then per level, coarse to fine down to the finest LK level (half
 //! resolution by default, coarser for large images, see [`FlowParams::max_work_pixels`]), for
 //! A→B and B→A: the coarser flow upsampled, template gradients, Gaussian-windowed structure
-//! tensor (separable), warp-and-solve iterations (per-pixel mismatch, separable window sum,
+//! tensor (separable), warp-and-solve iterations (per-pixel mismatch, none where the target
+//! leaves the image, separable window sum,
 //! regularised 2×2 solve; with [`FlowParams::offset_compensation`] each window's brightness
 //! offset is solved for too), candidate selection (each pixel tries its neighbours' flows by a small
 //! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check

@@ -1,6 +1,6 @@
 //! Plain-Rust references, for the tests to compare the GPU against: the dense LK step at one
 //! level, the same arithmetic as flow_gradients, flow_window_blur, flow_residual and flow_solve
-//! (border clamp, normalised Gaussian window, the solve's brightness-offset compensation,
+//! (border clamp, no observation where the target leaves the image, normalised Gaussian window, the solve's brightness-offset compensation,
 //! regularised solve, step clamp), and the
 //! variational refinement of flow_variational_prepare and flow_variational_relax.
 
