@@ -1,8 +1,11 @@
 // Candidate selection after the LK iterations of a level (PatchMatch-style propagation): each
-// pixel tests its own flow against the flows of the pixels `offset` and `offset / 2` away along ±x and ±y by a
-// small colour-weighted photometric cost (five-point cross, bilinear in the target) and keeps the
-// cheapest. A window that straddles a motion boundary blends both surfaces' motion; this snaps
-// the pixel to the side whose motion explains its colour.
+// pixel tests its own flow against the flows of the pixels `offset / 2`, `offset` and
+// `2 · offset` away along ±x and ±y by a small colour-weighted photometric cost (five-point
+// cross, bilinear in the target) and keeps the cheapest. A window that straddles a motion
+// boundary blends both surfaces' motion; this snaps the pixel to the side whose motion explains
+// its colour. The far ring reaches past the blended band where two surfaces' motions differ a
+// lot (`moving` B→A 0.502 → 0.409 px, every scene's AEPE lower); the near one keeps thin
+// structures' own motion (without it `thin`'s views lose 0.7 dB).
 #import common
 #import flow_params
 
@@ -76,11 +79,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     );
     var best = src[i];
     var best_cost = 3.0e38;
-    // Own flow, then the neighbours at ±offset and ±offset/2 along x and y.
-    let o2 = max(o / 2, 1);
-    for (var c = 0; c < 9; c++) {
+    // Own flow, then the neighbours at ±offset, ±offset/2 and ±2·offset along x and y.
+    let rings = vec3<i32>(o, max(o / 2, 1), 2 * o);
+    for (var c = 0; c < 13; c++) {
         var q = vec2<i32>(x, y);
-        let d = select(o, o2, c > 4);
+        let d = rings[u32(max(c - 1, 0) / 4)];
         let m = (c - 1) % 4;
         if c == 0 {
         } else if m == 0 {

@@ -47,7 +47,7 @@ pub struct FlowParamArgs {
     #[arg(long, default_value = "auto", value_name = "auto|WEIGHT", value_parser = parse_offset_compensation)]
     pub flow_offset_compensation: OffsetCompensationArg,
     /// Offset (pixels of the level) of the neighbours whose flow each pixel tries after each
-    /// level's LK (0 = no candidate selection).
+    /// level's LK, also at half and twice this distance (0 = no candidate selection).
     #[arg(long, default_value_t = FlowParams::default().select_offset)]
     pub flow_select_offset: u32,
     /// Forward-backward error (px) above which a pixel counts as occluded.

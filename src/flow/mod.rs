@@ -73,8 +73,8 @@ pub struct FlowParams {
     /// Largest update of one iteration, in pixels of the level.
     pub max_step: f32,
     /// Candidate selection after each level's LK (0 = off): every pixel also tries the flow of
-    /// the pixels this far away (pixels of the level) along ±x and ±y, and keeps the one whose
-    /// small colour-weighted patch matches best.
+    /// the pixels half, once and twice this far away (pixels of the level) along ±x and ±y, and
+    /// keeps the one whose small colour-weighted patch matches best.
     pub select_offset: u32,
     /// LK iterations after the selection, which refine the adopted vectors to sub-pixel.
     pub refine_iterations: u32,
