@@ -206,7 +206,8 @@ fn two_layer_scene_accuracy_floor() {
         "two layers 160x120: AEPE {:.3} px, outliers {:.4}",
         e.aepe, e.outlier_rate
     );
-    // Measured 0.11 px with the defaults (LK at half resolution, candidate selection, fill).
+    // Measured 0.023 px with the defaults (LK at full resolution, candidate selection, fill;
+    // 0.11 with LK at half resolution).
     assert!(e.aepe < 0.25, "AEPE {}", e.aepe);
     assert!(e.outlier_rate < 0.05, "outliers {}", e.outlier_rate);
     // Backward flow of this scene: the negated layer motions.
@@ -231,7 +232,7 @@ fn two_layer_scene_accuracy_floor() {
 /// Those pixels have nothing to match; their flow must stay that of the surface they belong to
 /// (what a view at t splats them by), not run away from the border: matched against the
 /// replicated border column, LK used to push them out by 40–120 px. Measured at 160×120: mean
-/// error 1.34 px, worst 5.1 (before: 8.3 and 46). They freeze where their window leaves the
+/// error 1.84 px, worst 7.1 (before: 8.3 and 46). They freeze where their window leaves the
 /// frame and the fill brings the inner flow only a few pixels out, hence the loose bounds.
 #[test]
 fn pixels_leaving_the_frame_keep_their_surface_flow() {
