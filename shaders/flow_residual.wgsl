@@ -2,8 +2,9 @@
 // clamped borders, times the template gradient, for four pixels along a row per invocation. The
 // window blur then sums it. Where p + u(p) leaves the image there is no observation (It = 0):
 // matched against the replicated border, a pixel that leaves the frame would otherwise be pushed
-// further out at every iteration and level (−120 px for a true −20 at the edge of a pan). `with_offset` also keeps It itself, (Ix·It, Iy·It, It, 0), whose
-// window mean the brightness-offset compensation of flow_solve takes out.
+// further out at every iteration and level (−120 px for a true −20 at the edge of a pan).
+// `with_offset` also keeps It itself, (Ix·It, Iy·It, It, 0), whose window mean the
+// brightness-offset compensation of flow_solve takes out.
 #import common
 #import flow_params
 #import flow_sample

@@ -4,8 +4,8 @@
 // cross, bilinear in the target) and keeps the cheapest. A window that straddles a motion
 // boundary blends both surfaces' motion; this snaps the pixel to the side whose motion explains
 // its colour. The far ring reaches past the blended band where two surfaces' motions differ a
-// lot (`moving` B→A 0.502 → 0.409 px, every scene's AEPE lower); the near one keeps thin
-// structures' own motion (without it `thin`'s views lose 0.7 dB).
+// lot (with LK at half resolution: `moving` B→A 0.502 → 0.409 px, every scene's AEPE lower);
+// the near one keeps thin structures' own motion (without it `thin`'s views lose 0.7 dB).
 #import common
 #import flow_params
 

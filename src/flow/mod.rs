@@ -5,9 +5,9 @@
 //! resolution up to 640×480, coarser for larger images, see [`FlowParams::max_work_pixels`]), for
 //! A→B and B→A: the coarser flow upsampled, template gradients, Gaussian-windowed structure
 //! tensor (separable), warp-and-solve iterations (per-pixel mismatch, none where the target
-//! leaves the image, separable window sum,
-//! regularised 2×2 solve; with [`FlowParams::offset_compensation`] each window's brightness
-//! offset is solved for too), candidate selection (each pixel tries its neighbours' flows by a small
+//! leaves the image, separable window sum, regularised 2×2 solve; with
+//! [`FlowParams::offset_compensation`] each window's brightness offset is solved for too),
+//! candidate selection (each pixel tries its neighbours' flows by a small
 //! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check
 //! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
 //! flow; at the finest LK level a variational refinement (Charbonnier data term, edge-aware total
