@@ -330,30 +330,22 @@ fn colour_refine_mode_follows_the_fit() {
         colour::LUT_ENTRIES,
     );
     assert!(barely.max_change() > 0.0 && barely.max_change() < 0.01);
-    assert_eq!(
-        ColourRefine::Auto.plan(&[&identity, &identity]),
-        ColourPlan::Identity
-    );
-    assert_eq!(
-        ColourRefine::Auto.plan(&[&identity, &barely]),
-        ColourPlan::Identity
-    );
-    assert_eq!(
-        ColourRefine::Auto.plan(&[&identity, &moved]),
-        ColourPlan::Refine
-    );
-    assert_eq!(
-        ColourRefine::On.plan(&[&identity, &identity]),
-        ColourPlan::Refine
-    );
-    assert_eq!(
-        ColourRefine::Off.plan(&[&identity, &moved]),
-        ColourPlan::Fit
-    );
-    assert_eq!(
-        ColourRefine::Off.plan(&[&identity, &barely]),
-        ColourPlan::Fit
-    );
+    let cases = [
+        (ColourRefine::Auto, &identity, ColourPlan::Identity),
+        (ColourRefine::Auto, &barely, ColourPlan::Identity),
+        (ColourRefine::Auto, &moved, ColourPlan::Refine),
+        (ColourRefine::On, &identity, ColourPlan::Refine),
+        (ColourRefine::Off, &moved, ColourPlan::Fit),
+        (ColourRefine::Off, &barely, ColourPlan::Fit),
+    ];
+    for (mode, lut_b, expected) in cases {
+        assert_eq!(
+            mode.plan(&[&identity, lut_b]),
+            expected,
+            "{mode} with B's fit moving colours by {}",
+            lut_b.max_change()
+        );
+    }
     for s in ["auto", "on", "off"] {
         assert_eq!(s.parse::<ColourRefine>().unwrap().to_string(), s);
     }

@@ -28,6 +28,15 @@ fn assert_one_line_error(out: &Output, code: i32) -> String {
     lines[0].to_string()
 }
 
+/// The command succeeded; otherwise the failure shows its stderr.
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
@@ -40,11 +49,7 @@ fn files_in(dir: &Path) -> Vec<String> {
 #[test]
 fn info_names_the_adapter() {
     let out = closeup(&["info", "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("info --json is JSON");
     let name = json["name"].as_str().unwrap().to_lowercase();
     let wanted = std::env::var("CLOSEUP_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
@@ -72,11 +77,7 @@ fn scene_writes_the_design_layout_and_eval_scores_it() {
         "--size",
         "160x120",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let names = files_in(&scene);
     for required in [
         "view_0.png",
@@ -103,11 +104,7 @@ fn scene_writes_the_design_layout_and_eval_scores_it() {
     );
 
     let out = closeup(&["eval", scene.to_str().unwrap(), "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("eval --json");
     let rows = json["rows"].as_array().expect("rows");
     let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
@@ -132,11 +129,7 @@ fn scene_writes_the_design_layout_and_eval_scores_it() {
         "--flow-select-offset",
         "0",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let no_select: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (default, changed) = (closeup_aepe(&json), closeup_aepe(&no_select));
     assert_eq!(default.len(), 2);
@@ -262,11 +255,7 @@ fn flow_writes_flo_viz_and_confidence() {
         "--confidence",
         &p("c.png"),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let flow = closeup::io::read_flo(dir.join("ab.flo")).unwrap();
     assert_eq!((flow.width, flow.height), (64, 48));
     closeup::io::read_flo(dir.join("ba.flo")).unwrap();
@@ -305,11 +294,7 @@ fn flow_writes_flo_viz_and_confidence() {
         "--colour",
         "off",
     ]);
-    assert!(
-        off.status.success(),
-        "{}",
-        String::from_utf8_lossy(&off.stderr)
-    );
+    assert_success(&off);
     closeup::io::read_flo(dir.join("off.flo")).unwrap();
 }
 
@@ -413,11 +398,7 @@ fn bench_json_has_the_documented_fields() {
     let out = closeup(&[
         "bench", "--size", "64x48", "--frames", "1", "--warmup", "0", "--json", "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("bench --json");
     for key in [
         "adapter",
