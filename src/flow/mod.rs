@@ -2,7 +2,7 @@
 //!
 //! Dense ([`FlowPasses::record_into`]): exposure normalisation of both lumas (mean/std, on the
 //! GPU), Gaussian pyramids; then per level, coarse to fine down to the finest LK level (full
-//! resolution up to 640×480, coarser for larger images, see [`FlowParams::max_work_pixels`]), for
+//! resolution up to 0.6 MP, coarser for larger images, see [`FlowParams::max_work_pixels`]), for
 //! A→B and B→A: the coarser flow upsampled, template gradients, Gaussian-windowed structure
 //! tensor (separable), warp-and-solve iterations (per-pixel mismatch, none where the target
 //! leaves the image, separable window sum, regularised 2×2 solve; with
@@ -47,14 +47,20 @@ pub struct FlowParams {
     pub finest_level: u32,
     /// LK also stops at the first level (at or above `finest_level`) with at most this many
     /// pixels, so that the cost of the estimate does not grow with the image (0 = no limit).
-    /// The default runs LK at full resolution up to 640×480 and keeps 1280×720 at half
-    /// resolution (640×360), as DIS-medium does: on the 14 Big Buck Bunny triplets that is
-    /// 38.85 dB against 38.63 at 320×180 (an 80 000 cap), for 1.25 s more flow time per 720p
-    /// pair on lavapipe; LK at full resolution scored 38.96 for 11× the flow time. At 640×480
-    /// full resolution rather than half lowered every scene's AEPE (`layers` 0.183 → 0.119 px,
-    /// `thin` 0.132 → 0.050, `exposure` 0.186 → 0.108, `moving` 0.386 → 0.335) and raised
-    /// every close-up (+0.05 to +1.66 dB) and every view but `thin`'s (−2.0 dB: its 2–4 px
-    /// poles keep less of their own motion), for about four times the LK work.
+    /// The default runs LK at full resolution up to 0.6 MP (Middlebury's quarter-size pairs,
+    /// KITTI's 1242×375, Sintel's 1024×436, 960×540) and keeps 1280×720 at half resolution
+    /// (640×360), as DIS-medium does. The cap was 310 000 (640×480): on the Middlebury
+    /// Motorcycle pair (741×500, disparity ground truth) full resolution takes the
+    /// non-occluded AEPE from 1.563 to 1.313 px (DIS-medium 1.624), and on the 14 Big Buck
+    /// Bunny triplets resized to 960×540 from 39.21 to 39.28 dB (DIS baseline 39.28), for
+    /// about 3.2 times the flow time. At 1280×720 on the 14 triplets the half resolution is
+    /// 38.91 dB against 38.63 at 320×180 (an 80 000 cap); full resolution scores 39.00 for
+    /// 3.2 times the flow time (2.5 → 8.0 s a pair with both directions on lavapipe), which
+    /// the real-time uses could not afford. At 640×480 full resolution rather than half
+    /// lowered every scene's AEPE (`layers` 0.183 → 0.119 px, `thin` 0.132 → 0.050,
+    /// `exposure` 0.186 → 0.108, `moving` 0.386 → 0.335) and raised every close-up (+0.05 to
+    /// +1.66 dB) and every view but `thin`'s (−2.0 dB: its 2–4 px poles keep less of their own
+    /// motion), for about four times the LK work.
     pub max_work_pixels: u32,
     /// Gaussian window: taps each side and sigma, in pixels of the level.
     pub window_radius: u32,
@@ -116,7 +122,7 @@ impl Default for FlowParams {
             levels: 9,
             min_level_side: 8,
             finest_level: 0,
-            max_work_pixels: 310_000,
+            max_work_pixels: 600_000,
             window_radius: 4,
             window_sigma: 2.0,
             iterations: 2,
