@@ -10,7 +10,7 @@
 //! candidate selection (each pixel tries its neighbours' flows by a small
 //! colour-weighted photometric cost, which snaps motion boundaries), a forward–backward check
 //! giving confidence and occlusion, and a confidence-weighted joint-bilateral fill of unreliable
-//! flow; at the finest LK level a variational refinement (Charbonnier data term, edge-aware total
+//! flow; then a variational refinement (Charbonnier data term, edge-aware total
 //! variation, confident vectors held near their LK value; red–black sweeps) adds the per-pixel
 //! detail that the windows average away. One edge-aware (luma-guided, confidence-weighted)
 //! upsampling pass brings flow and confidence to full resolution. Window sums, fill and upsampling produce four pixels per
@@ -97,7 +97,7 @@ pub struct FlowParams {
     pub smoothing_sigma: f32,
     /// Luma distance at which the filter's weight falls to 1/√e.
     pub colour_sigma: f32,
-    /// Variational refinement after the finest LK level's fill (0 = off): this many linearisations
+    /// Variational refinement after each LK level's fill (0 = off): this many linearisations
     /// (warps), each followed by `variational_sweeps` red–black sweeps that minimise a
     /// Charbonnier data term plus `variational_alpha` × edge-aware total variation of the flow,
     /// with confident vectors held near their LK value. It recovers per-pixel detail that
@@ -544,28 +544,28 @@ impl FlowPasses {
                     ),
                 ];
                 let [vp_red, vp_black] = &variational_params;
-                // Only at the finest LK level: at coarser ones it also smooths flow across the
-                // edges that the finer levels' selection would otherwise recover (worse on every
-                // scene).
-                let variational = (l == finest).then(|| {
-                    [
-                        gpu.bind_buffers(
-                            &label("variational prepare"),
-                            &self.variational_prepare,
-                            &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
-                        ),
-                        gpu.bind_buffers(
-                            &label("variational red"),
-                            &self.variational_relax,
-                            &[p, vp_red, &scratch, &tmp, r, o, &confidence],
-                        ),
-                        gpu.bind_buffers(
-                            &label("variational black"),
-                            &self.variational_relax,
-                            &[p, vp_black, &scratch, &tmp, r, o, &confidence],
-                        ),
-                    ]
-                });
+                // At the finest LK level and every coarser one of at least VARIATIONAL_MIN_SIDE.
+                let variational = (l == finest
+                    || (l > finest && sizes[l].0.min(sizes[l].1) >= VARIATIONAL_MIN_SIDE))
+                    .then(|| {
+                        [
+                            gpu.bind_buffers(
+                                &label("variational prepare"),
+                                &self.variational_prepare,
+                                &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
+                            ),
+                            gpu.bind_buffers(
+                                &label("variational red"),
+                                &self.variational_relax,
+                                &[p, vp_red, &scratch, &tmp, r, o, &confidence],
+                            ),
+                            gpu.bind_buffers(
+                                &label("variational black"),
+                                &self.variational_relax,
+                                &[p, vp_black, &scratch, &tmp, r, o, &confidence],
+                            ),
+                        ]
+                    });
                 previous_final = Some(r);
                 levels[l] = Some(LevelBinds {
                     upsample,
@@ -1029,6 +1029,19 @@ fn effective_finest(params: &FlowParams, width: u32, height: u32, min_side: u32)
     }
     finest as u32
 }
+
+/// Smallest side of an LK level that gets the variational refinement. Coarse levels spread the
+/// flow of textured surroundings into low-texture and specular areas that the finest level's
+/// windows and fill cannot reach; below about 40 px a few sweeps of its smoothing span much of
+/// the image and merge the motions of different surfaces (at 160×120, refining every level
+/// cost `layers`' close-up 1.4 dB). Against the finest level alone, at 640×480: AEPE lower on
+/// every scene (`moving` 0.323 / 0.347 → 0.305 / 0.330 px, `floor` 0.199 / 0.204 → 0.192 /
+/// 0.187, `thin` 0.051 / 0.050 → 0.041 / 0.042, `flat` 3.970 / 4.091 → 3.951 / 4.071), every
+/// scene's views higher (+0.10 to +1.22 dB, `thin` most), close-ups +0.30 dB summed;
+/// Middlebury's Motorcycle 1.313 → 1.286 px; the 14 Big Buck Bunny triplets 38.913 → 38.925 dB;
+/// about a third more refinement time (720p: 646 → 860 ms). With an older pipeline refining
+/// the coarser levels had been worse on every scene.
+const VARIATIONAL_MIN_SIDE: u32 = 40;
 
 /// Pixels summed (and mapped) by one workgroup of flow_normalise (256 invocations × 64).
 const NORMALISE_BLOCK: u64 = 16384;
