@@ -19,20 +19,13 @@
 // held near where LK put them (thin structures that the smoothness would wash out).
 @group(0) @binding(5) var<storage, read> initial: array<vec2<f32>>;
 @group(0) @binding(6) var<storage, read> confidence: array<f32>;
+// Link weights of the four neighbours, from flow_variational_links.
+@group(0) @binding(7) var<storage, read> links: array<vec4<f32>>;
 
-// Mean of both diffusivities, damped across an intensity edge (squared Cauchy falloff, as the fill's)
-// so that smoothing does not pull one surface's flow into a neighbour of another brightness.
-fn link(a: vec4<f32>, b: vec2<f32>) -> f32 {
-    let dc = a.w - b.y;
-    let c = 1.0 / (1.0 + dc * dc * vparams.inv_edge);
-    return 0.5 * (a.z + b.x) * c * c;
-}
-
-// Link weight and flow of the neighbour at (x, y) + (dx, dy); zero weight outside the image
-// (loads clamped, so every lane runs the same code).
-fn neighbour(a: vec4<f32>, x: i32, y: i32, inside: bool) -> vec3<f32> {
+// Neighbour at (x, y) + (dx, dy) weighted by its link; loads clamped so every lane runs the same
+// code, the link being zero outside the image.
+fn neighbour(d: f32, x: i32, y: i32) -> vec3<f32> {
     let j = clamp_xy(x, y, params.width, params.height);
-    let d = select(0.0, link(a, anchor[j].zw), inside);
     return vec3<f32>(d * flow[j], d);
 }
 
@@ -55,8 +48,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let xi = i32(x);
     let yi = i32(id.y);
     // The neighbours are of the other colour: not written by this dispatch.
-    let n = neighbour(a, xi - 1, yi, x > 0u) + neighbour(a, xi + 1, yi, x + 1u < w)
-        + neighbour(a, xi, yi - 1, id.y > 0u) + neighbour(a, xi, yi + 1, id.y + 1u < h);
+    let d = links[i];
+    let n = neighbour(d.x, xi - 1, yi) + neighbour(d.y, xi + 1, yi) + neighbour(d.z, xi, yi - 1)
+        + neighbour(d.w, xi, yi + 1);
     let alpha = vparams.alpha;
     let beta = vparams.proximity * confidence[i];
     // (phi g gᵀ + alpha W + beta) u = phi g (g·u0 − Iz) + alpha Σ d u_n + beta u_initial

@@ -233,6 +233,7 @@ pub struct FlowPasses {
     fill_v: wgpu::ComputePipeline,
     variational_prepare: wgpu::ComputePipeline,
     variational_relax: wgpu::ComputePipeline,
+    variational_links: wgpu::ComputePipeline,
     final_up: wgpu::ComputePipeline,
     normalise_partial: wgpu::ComputePipeline,
     normalise_apply: wgpu::ComputePipeline,
@@ -277,6 +278,7 @@ impl PassSet for FlowPasses {
             fill_v: gpu.compute_pipeline("flow_fill", "vertical")?,
             variational_prepare: gpu.compute_pipeline("flow_variational_prepare", "main")?,
             variational_relax: gpu.compute_pipeline("flow_variational_relax", "main")?,
+            variational_links: gpu.compute_pipeline("flow_variational_links", "main")?,
             final_up: gpu.compute_pipeline("flow_final", "main")?,
             normalise_partial: gpu.compute_pipeline("flow_normalise", "partial")?,
             normalise_apply: gpu.compute_pipeline("flow_normalise", "apply")?,
@@ -352,7 +354,7 @@ struct LevelBinds {
     solved: usize,
     /// Variational refinement of the filled flow: linearise, then the red and black sweeps
     /// (finest LK level only).
-    variational: Option<[wgpu::BindGroup; 3]>,
+    variational: Option<[wgpu::BindGroup; 4]>,
 }
 
 struct FlowResources {
@@ -425,6 +427,7 @@ impl FlowPasses {
             let gradient_mean = gpu.storage_buffer(&format!("flow {name} gradient mean"), work * 8);
             let scratch = gpu.storage_buffer(&format!("flow {name} products"), work * 16);
             let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), work * 16);
+            let links = gpu.storage_buffer(&format!("flow {name} variational links"), work * 16);
             let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), work * 4);
             let level_px = |l: usize| if l >= finest { px(sizes[l]) } else { 1 };
             let flow: Vec<wgpu::Buffer> = (0..n)
@@ -555,14 +558,19 @@ impl FlowPasses {
                                 &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
                             ),
                             gpu.bind_buffers(
+                                &label("variational links"),
+                                &self.variational_links,
+                                &[p, vp_red, &tmp, &links],
+                            ),
+                            gpu.bind_buffers(
                                 &label("variational red"),
                                 &self.variational_relax,
-                                &[p, vp_red, &scratch, &tmp, r, o, &confidence],
+                                &[p, vp_red, &scratch, &tmp, r, o, &confidence, &links],
                             ),
                             gpu.bind_buffers(
                                 &label("variational black"),
                                 &self.variational_relax,
-                                &[p, vp_black, &scratch, &tmp, r, o, &confidence],
+                                &[p, vp_black, &scratch, &tmp, r, o, &confidence, &links],
                             ),
                         ]
                     });
@@ -843,11 +851,12 @@ impl FlowPasses {
                 let mut pass = pass!("flow variational");
                 for dir in dirs.iter() {
                     let lb = dir.levels[l].as_ref().expect("visited");
-                    let Some([prepare, red, black]) = &lb.variational else {
+                    let Some([prepare, links, red, black]) = &lb.variational else {
                         continue;
                     };
                     for _ in 0..params.variational_iterations {
                         dispatch(&mut pass, &self.variational_prepare, prepare, px(size));
+                        dispatch(&mut pass, &self.variational_links, links, px(size));
                         for _ in 0..params.variational_sweeps {
                             dispatch(&mut pass, &self.variational_relax, red, half);
                             dispatch(&mut pass, &self.variational_relax, black, half);

@@ -2,7 +2,7 @@
 //! level, the same arithmetic as flow_gradients, flow_window_blur, flow_residual and flow_solve
 //! (border clamp, no observation where the target leaves the image, normalised Gaussian window,
 //! the solve's brightness-offset compensation, regularised solve, step clamp), and the variational
-//! refinement of flow_variational_prepare and flow_variational_relax.
+//! refinement of flow_variational_prepare, flow_variational_links and flow_variational_relax.
 
 use super::{
     FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,

@@ -52,6 +52,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/flow_variational_relax.wgsl"),
     ),
     (
+        "flow_variational_links",
+        include_str!("../../shaders/flow_variational_links.wgsl"),
+    ),
+    (
         "flow_track_points",
         include_str!("../../shaders/flow_track_points.wgsl"),
     ),
