@@ -65,7 +65,7 @@ pub struct FlowParamArgs {
     /// Colour sigma of the edge-aware smoothing (RGB in [0, 1]).
     #[arg(long, default_value_t = FlowParams::default().colour_sigma)]
     pub flow_colour_sigma: f32,
-    /// Linearisations of the variational refinement at each LK level (0 = off).
+    /// Linearisations of the variational refinement at the finest LK level and the coarser ones of at least 40 px (0 = off).
     #[arg(long, default_value_t = FlowParams::default().variational_iterations)]
     pub flow_variational_iterations: u32,
     /// Red-black sweeps per linearisation of the variational refinement.

@@ -53,8 +53,9 @@ pub struct FlowParams {
     /// Motorcycle pair (741×500, disparity ground truth) full resolution takes the
     /// non-occluded AEPE from 1.563 to 1.313 px (DIS-medium 1.624), and on the 14 Big Buck
     /// Bunny triplets resized to 960×540 from 39.21 to 39.28 dB (DIS baseline 39.28), for
-    /// about 3.2 times the flow time. At 1280×720 on the 14 triplets the half resolution is
-    /// 38.91 dB against 38.63 at 320×180 (an 80 000 cap); full resolution scores 39.00 for
+    /// about 3.2 times the flow time. At 1280×720 on the 14 triplets (refinement at the finest
+    /// level only) the half resolution is 38.91 dB against 38.63 at 320×180 (an 80 000 cap);
+    /// full resolution scores 39.00 for
     /// 3.2 times the flow time (2.5 → 8.0 s a pair with both directions on lavapipe), which
     /// the real-time uses could not afford. At 640×480 full resolution rather than half
     /// lowered every scene's AEPE (`layers` 0.183 → 0.119 px, `thin` 0.132 → 0.050,
@@ -97,11 +98,12 @@ pub struct FlowParams {
     pub smoothing_sigma: f32,
     /// Luma distance at which the filter's weight falls to 1/√e.
     pub colour_sigma: f32,
-    /// Variational refinement after each LK level's fill (0 = off): this many linearisations
-    /// (warps), each followed by `variational_sweeps` red–black sweeps that minimise a
-    /// Charbonnier data term plus `variational_alpha` × edge-aware total variation of the flow,
-    /// with confident vectors held near their LK value. It recovers per-pixel detail that
-    /// window-based LK averages away and smooths what LK could not resolve.
+    /// Variational refinement after the fill of the finest LK level and of every coarser one of
+    /// at least 40 px (0 = off): this many linearisations (warps), each followed by
+    /// `variational_sweeps` red–black sweeps that minimise a Charbonnier data term plus
+    /// `variational_alpha` × edge-aware total variation of the flow, with confident vectors
+    /// held near their LK value. It recovers per-pixel detail that window-based LK averages
+    /// away and smooths what LK could not resolve.
     pub variational_iterations: u32,
     pub variational_sweeps: u32,
     /// 0.3 (was 0.08): flow AEPE lower on every scene (`moving` B→A 0.514 → 0.463 px, `thin`
@@ -352,8 +354,9 @@ struct LevelBinds {
     fill: [wgpu::BindGroup; 2],
     /// Buffer holding the flow before (and after) the fill (0 = `flow`, 1 = `flow_alt`).
     solved: usize,
-    /// Variational refinement of the filled flow: linearise, then the red and black sweeps
-    /// (finest LK level only).
+    /// Variational refinement of the filled flow: linearise, link weights, then the red and
+    /// black sweeps (the finest LK level and the coarser ones of at least
+    /// `VARIATIONAL_MIN_SIDE`).
     variational: Option<[wgpu::BindGroup; 4]>,
 }
 
