@@ -21,7 +21,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.y * w + id.x;
     let f = forward[i];
     let q = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5) + f;
-    if q.x < 0.0 || q.y < 0.0 || q.x > f32(w) || q.y > f32(h) {
+    if !inside_image(q, w, h) {
         confidence[i] = 0.0;
         return;
     }

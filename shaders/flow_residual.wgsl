@@ -20,8 +20,7 @@
 
 fn it_at(i: u32, x: u32, y: u32) -> f32 {
     let q = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5) + flow[i];
-    // The same test as flow_fb_check's and the variational data term's.
-    if q.x < 0.0 || q.y < 0.0 || q.x > f32(params.width) || q.y > f32(params.height) {
+    if !inside_image(q, params.width, params.height) {
         return 0.0;
     }
     return sample_target(q) - template_img[i];

@@ -32,7 +32,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let q = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5) + u0;
     var term = vec4<f32>(0.0);
     // Where p + u0 leaves the image there is no data: smoothness alone decides.
-    if q.x >= 0.0 && q.y >= 0.0 && q.x <= f32(w) && q.y <= f32(h) {
+    if inside_image(q, w, h) {
         let gt = 0.5 * vec2<f32>(
             sample_target(q + vec2<f32>(1.0, 0.0)) - sample_target(q - vec2<f32>(1.0, 0.0)),
             sample_target(q + vec2<f32>(0.0, 1.0)) - sample_target(q - vec2<f32>(0.0, 1.0)),

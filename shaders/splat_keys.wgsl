@@ -33,7 +33,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let q = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5) + f;
     // Leaving the frame is not occlusion: nothing in the other image can hide the pixel.
     var visible = true;
-    if q.x >= 0.0 && q.y >= 0.0 && q.x <= f32(w) && q.y <= f32(h) {
+    if inside_image(q, w, h) {
         let s = q - vec2<f32>(0.5);
         let s0 = floor(s);
         let a = s - s0;

@@ -9,6 +9,12 @@ use super::{
     VARIATIONAL_PROXIMITY,
 };
 
+/// Whether a continuous position (pixel centres at i + 0.5) lies on the w × h image, edges
+/// included: `inside_image` of shaders/shared/common.wgsl.
+pub(crate) fn inside_image(x: f32, y: f32, w: u32, h: u32) -> bool {
+    x >= 0.0 && y >= 0.0 && x <= w as f32 && y <= h as f32
+}
+
 fn at<T: Copy>(v: &[T], w: u32, h: u32, x: i64, y: i64) -> T {
     let x = x.clamp(0, w as i64 - 1) as usize;
     let y = y.clamp(0, h as i64 - 1) as usize;
@@ -100,8 +106,7 @@ pub fn cpu_lk_level(
                 let i = (y * w + x) as usize;
                 let (px, py) = (x as f32 + 0.5 + flow[i][0], y as f32 + 0.5 + flow[i][1]);
                 // No observation where the target leaves the image (flow_residual).
-                let inside = px >= 0.0 && py >= 0.0 && px <= w as f32 && py <= h as f32;
-                let it = if inside {
+                let it = if inside_image(px, py, w, h) {
                     bilinear(target, w, h, px, py) - template[i]
                 } else {
                     0.0
@@ -163,7 +168,7 @@ pub fn cpu_variational(
                 let i = (y * w as i64 + x) as usize;
                 let u0 = flow[i];
                 let (qx, qy) = (x as f32 + 0.5 + u0[0], y as f32 + 0.5 + u0[1]);
-                if qx >= 0.0 && qy >= 0.0 && qx <= w as f32 && qy <= h as f32 {
+                if inside_image(qx, qy, w, h) {
                     let s = |px: f32, py: f32| bilinear(target, w, h, px, py);
                     let gtx = 0.5 * (s(qx + 1.0, qy) - s(qx - 1.0, qy));
                     let gty = 0.5 * (s(qx, qy + 1.0) - s(qx, qy - 1.0));

@@ -3,6 +3,7 @@
 //! for tests to compare the GPU against.
 
 use super::{hole_level_sizes, ViewParams, ACCUM_SCALE, ACCUM_STRIDE};
+use crate::flow::reference::inside_image;
 use crate::gpu_data::ViewPassParams;
 use crate::types::{FlowField, Image};
 
@@ -84,7 +85,7 @@ pub fn cpu_keys(flows: [&FlowField; 2], confs: [&[f32]; 2], p: &ViewPassParams) 
                 let qx = x as f32 + 0.5 + f[0];
                 let qy = y as f32 + 0.5 + f[1];
                 let mut visible = true;
-                if qx >= 0.0 && qy >= 0.0 && qx <= w as f32 && qy <= h as f32 {
+                if inside_image(qx, qy, w, h) {
                     let g = sample_flow(other, qx, qy);
                     let e = len2([f[0] + g[0], f[1] + g[1]]);
                     visible = e <= p.vis_abs + p.vis_rel * len2(f);
