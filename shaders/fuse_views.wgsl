@@ -1,5 +1,6 @@
 // Fusion of the two splatted images at one target pixel: each image's normalised colour weighted
-// by its fusion weight ((1 − t) for A, t for B) × coverage × confidence. Writes the colour and,
+// by its fusion weight ((1 − t) for A, t for B) × coverage, × confidence as far as
+// fusion_confidence asks. Writes the colour and,
 // for the hole filling, (coverage, parallax of the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
 // smaller coverage) and how far the fused colour's share of B is from t: where only one image
@@ -51,7 +52,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         ) * inv;
         let conf = f32(accum[base + 4u]) * inv;
         let cov = min(f32(wsum) / ACCUM_SCALE, 1.0);
-        let fw = select(params.weight_b, params.weight_a, k == 0u) * cov * max(conf, CONF_FLOOR);
+        let conf_factor = (1.0 - params.fusion_confidence)
+            + params.fusion_confidence * max(conf, CONF_FLOOR);
+        let fw = select(params.weight_b, params.weight_a, k == 0u) * cov * conf_factor;
         sum += fw * c;
         total += fw;
         coverage = max(coverage, cov);

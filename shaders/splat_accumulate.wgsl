@@ -45,7 +45,9 @@ fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
         if params.opaque == 0u {
             atomicAdd(&accum[base + 3u], u32(round(colour.w * s)));
         }
-        atomicAdd(&accum[base + 4u], u32(round(conf * s)));
+        if params.fusion_confidence > 0.0 {
+            atomicAdd(&accum[base + 4u], u32(round(conf * s)));
+        }
         atomicAdd(&accum[base + 5u], u32(round(s)));
     }
 }

@@ -160,7 +160,9 @@ pub struct ViewPassParams {
     pub target_mode: u32,
     /// Both images opaque: the alpha accumulator is skipped.
     pub opaque: u32,
-    pub _pad2: f32,
+    /// How much the flow's confidence scales an image's fusion weight (0: not at all; the
+    /// confidence accumulator is then skipped).
+    pub fusion_confidence: f32,
 }
 const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 64);
 

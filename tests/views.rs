@@ -91,24 +91,33 @@ fn gpu_matches_reference() {
     let conf_ba: Vec<f32> = (0..n)
         .map(|i| 0.2 + 0.8 * ((i * 53 % 97) as f32 / 96.0))
         .collect();
-    let params = ViewParams::default();
     let ts = [0.0, 0.3, 0.5, 0.8, 1.0, -0.4, 1.3];
-    let gpu = common::renderer()
-        .views_from_flow(
-            &a,
-            &b,
-            &fab,
-            &fba,
-            Some(&conf_ab),
-            Some(&conf_ba),
-            &ts,
-            &params,
-        )
-        .unwrap();
-    for (&t, g) in ts.iter().zip(&gpu) {
-        let cpu = cpu_view(&a, &b, &fab, &fba, &conf_ab, &conf_ba, t, &params);
-        let d = max_diff(g, &cpu);
-        assert!(d <= 1.0 / 255.0, "t = {t}: GPU and reference differ by {d}");
+    // The default leaves confidence out of the fusion weights; 1 puts it fully in.
+    for fusion_confidence in [0.0, 1.0] {
+        let params = ViewParams {
+            fusion_confidence,
+            ..ViewParams::default()
+        };
+        let gpu = common::renderer()
+            .views_from_flow(
+                &a,
+                &b,
+                &fab,
+                &fba,
+                Some(&conf_ab),
+                Some(&conf_ba),
+                &ts,
+                &params,
+            )
+            .unwrap();
+        for (&t, g) in ts.iter().zip(&gpu) {
+            let cpu = cpu_view(&a, &b, &fab, &fba, &conf_ab, &conf_ba, t, &params);
+            let d = max_diff(g, &cpu);
+            assert!(
+                d <= 1.0 / 255.0,
+                "fusion confidence {fusion_confidence}, t = {t}: GPU and reference differ by {d}"
+            );
+        }
     }
 }
 

@@ -21,7 +21,9 @@ struct ViewPassParams {
     target_mode: u32,
     // Both images have alpha 1 everywhere: alpha is not accumulated (fusion writes 1).
     opaque: u32,
-    _pad2: f32,
+    // How much the flow's confidence scales an image's fusion weight (0: not at all; the
+    // confidence accumulator is then skipped).
+    fusion_confidence: f32,
 }
 
 // Fixed-point scale of the colour·weight accumulators: 2^14 leaves room for 2^18 full-weight

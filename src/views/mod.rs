@@ -5,8 +5,9 @@
 //! other image, parallax, confidence). Per t: A's pixels splat to `p + t·F_AB(p)` and B's to
 //! `p + (1 − t)·F_BA(p)`; a depth pass resolves one shared z-buffer with `atomicMax`, an
 //! accumulation pass sums colour·weight of the splats near the winning surface in fixed point
-//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t`, coverage and confidence, and a
-//! background-biased push-pull pyramid fills the disocclusions. Integer atomics only, so the
+//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t` and coverage (confidence too where
+//! [`ViewParams::fusion_confidence`] asks for it), and a background-biased push-pull pyramid
+//! fills the disocclusions. Integer atomics only, so the
 //! output is bit-identical run to run.
 //!
 //! The GPU-resident core is [`ViewPasses::record`]; [`Renderer::views_from_flow`] and
@@ -50,6 +51,10 @@ pub struct ViewParams {
     /// Parallax (px) over which the hole filling's preference for the farther surface decays
     /// by 1/e.
     pub background_sigma: f32,
+    /// How much the flow's forward–backward confidence scales an image's fusion weight, in
+    /// [0, 1]: the factor is `1 − c + c · confidence`. Confidence still ranks splats in the
+    /// depth test whatever this is.
+    pub fusion_confidence: f32,
 }
 
 /// `tolerance_px` and `visibility_px` were 1 px. At 2 px (measured over the six scenes at 640×480
@@ -59,6 +64,14 @@ pub struct ViewParams {
 /// estimated flow's forward–backward error and parallax noise exceed 1 px far from any
 /// occlusion. A larger `depth_min_weight` (0.4) gained a little more with estimated flow but cost
 /// the exact-flow views of `moving` 3.8 dB, so it stays.
+///
+/// `fusion_confidence` was 1 (confidence fully in the fusion weights). At 0 the views gain on all
+/// six scenes at 640×480 (layers 42.80 → 43.54, floor 53.56 → 53.57, thin 35.51 → 35.63, flat
+/// 54.60 → 54.76, exposure 41.11 → 41.49, moving 40.49 → 40.77 dB) and at 320×240 and 160×120
+/// (+0.03 to +0.76), close-ups move by at most 0.03 dB, the 14 Big Buck Bunny triplets gain
+/// 0.016 dB; 0.5 lands in between. Where both images see a surface, tilting the blend towards
+/// the one with the better forward–backward check loses more to that image's own error than
+/// it saves; where only one sees it, coverage and the depth test already decide.
 impl Default for ViewParams {
     fn default() -> Self {
         Self {
@@ -68,6 +81,7 @@ impl Default for ViewParams {
             visibility_px: 2.0,
             visibility_rel: 0.05,
             background_sigma: 1.0,
+            fusion_confidence: 0.0,
         }
     }
 }
@@ -88,6 +102,9 @@ impl ViewParams {
         }
         if !(self.depth_min_weight.is_finite() && (0.0..=1.0).contains(&self.depth_min_weight)) {
             return bad("depth min weight must be in [0, 1]");
+        }
+        if !(self.fusion_confidence.is_finite() && (0.0..=1.0).contains(&self.fusion_confidence)) {
+            return bad("fusion confidence must be in [0, 1]");
         }
         if !(self.background_sigma.is_finite() && self.background_sigma > 0.0) {
             return bad("background sigma must be a positive number");
@@ -112,6 +129,7 @@ impl ViewParams {
             depth_min_weight: self.depth_min_weight,
             vis_abs: self.visibility_px,
             vis_rel: self.visibility_rel,
+            fusion_confidence: self.fusion_confidence,
             ..Default::default()
         }
     }

@@ -208,7 +208,8 @@ pub fn cpu_splat(
                 }
                 let base = j * ACCUM_STRIDE + img * 6;
                 let s = wt * ACCUM_SCALE;
-                let values = [colour[0], colour[1], colour[2], colour[3], conf, 1.0];
+                let conf_sum = if p.fusion_confidence > 0.0 { conf } else { 0.0 };
+                let values = [colour[0], colour[1], colour[2], colour[3], conf_sum, 1.0];
                 for (c, v) in values.iter().enumerate() {
                     accum[base + c] =
                         accum[base + c].wrapping_add((v * s).round_ties_even() as u32);
@@ -256,7 +257,9 @@ pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
             let conf = accum[base + 4] as f32 * inv;
             let cov = (wsum as f32 / ACCUM_SCALE).min(1.0);
             let weight = if k == 0 { p.weight_a } else { p.weight_b };
-            let fw = weight * cov * conf.max(CONF_FLOOR);
+            let conf_factor =
+                (1.0 - p.fusion_confidence) + p.fusion_confidence * conf.max(CONF_FLOOR);
+            let fw = weight * cov * conf_factor;
             for c in 0..4 {
                 colours[k][c] = accum[base + c] as f32 * inv;
                 sum[c] += fw * colours[k][c];
