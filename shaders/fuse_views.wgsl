@@ -10,12 +10,16 @@
 
 @group(0) @binding(0) var<uniform> params: ViewPassParams;
 @group(0) @binding(1) var<storage, read> depth: array<u32>;
-@group(0) @binding(2) var<storage, read> accum: array<u32>;
-@group(0) @binding(3) var<storage, read_write> colour_out: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> aux_out: array<vec2<f32>>;
-@group(0) @binding(5) var<storage, read_write> diff_out: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> diff_aux_out: array<vec2<f32>>;
-@group(0) @binding(7) var<storage, read_write> transfer_out: array<f32>;
+// The accumulators of shaders/splat_accumulate.wgsl, per pixel: A's colour sums (r, g, b, a),
+// B's, and (A's confidence, A's weight, B's confidence, B's weight).
+@group(0) @binding(2) var<storage, read> accum_colour_a: array<vec4<u32>>;
+@group(0) @binding(3) var<storage, read> accum_colour_b: array<vec4<u32>>;
+@group(0) @binding(4) var<storage, read> accum_weights: array<vec4<u32>>;
+@group(0) @binding(5) var<storage, read_write> colour_out: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> aux_out: array<vec2<f32>>;
+@group(0) @binding(7) var<storage, read_write> diff_out: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> diff_aux_out: array<vec2<f32>>;
+@group(0) @binding(9) var<storage, read_write> transfer_out: array<f32>;
 
 // Keeps zero-confidence splats usable where they are all there is.
 const CONF_FLOOR: f32 = 0.001;
@@ -37,20 +41,21 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var colours: array<vec4<f32>, 2>;
     var covs = array<f32, 2>(0.0, 0.0);
     var fws = array<f32, 2>(0.0, 0.0);
+    let weights = accum_weights[i];
     for (var k = 0u; k < 2u; k++) {
-        let base = i * ACCUM_STRIDE + k * 6u;
-        let wsum = accum[base + 5u];
+        let wsum = select(weights.w, weights.y, k == 0u);
         if wsum == 0u {
             continue;
         }
         let inv = 1.0 / f32(wsum);
+        let sums = select(accum_colour_b[i], accum_colour_a[i], k == 0u);
         let c = vec4<f32>(
-            f32(accum[base + 0u]),
-            f32(accum[base + 1u]),
-            f32(accum[base + 2u]),
-            select(f32(accum[base + 3u]), f32(wsum), params.opaque != 0u)
+            f32(sums.x),
+            f32(sums.y),
+            f32(sums.z),
+            select(f32(sums.w), f32(wsum), params.opaque != 0u)
         ) * inv;
-        let conf = f32(accum[base + 4u]) * inv;
+        let conf = f32(select(weights.z, weights.x, k == 0u)) * inv;
         let cov = min(f32(wsum) / ACCUM_SCALE, 1.0);
         let conf_factor = (1.0 - params.fusion_confidence)
             + params.fusion_confidence * max(conf, CONF_FLOOR);

@@ -14,9 +14,23 @@
 @group(0) @binding(4) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(5) var<storage, read> keys: array<u32>;
 @group(0) @binding(6) var<storage, read> depth: array<u32>;
-@group(0) @binding(7) var<storage, read_write> accum: array<atomic<u32>>;
-// Target mode only: per source pixel of A then B, (target x, target y, magnification, unused).
-@group(0) @binding(8) var<storage, read> targets: array<vec4<f32>>;
+// Per target pixel: A's r, g, b, a sums; B's; (A's confidence, A's weight, B's confidence,
+// B's weight). Three buffers of 16 bytes a pixel rather than one of 48, so that no binding
+// outgrows the storage binding limit (128 MiB on lavapipe) below 3840×2160.
+@group(0) @binding(7) var<storage, read_write> accum_colour_a: array<atomic<u32>>;
+@group(0) @binding(8) var<storage, read_write> accum_colour_b: array<atomic<u32>>;
+@group(0) @binding(9) var<storage, read_write> accum_weights: array<atomic<u32>>;
+// Target mode only: per source pixel of A / of B, (target x, target y, magnification, unused).
+@group(0) @binding(10) var<storage, read> targets_a: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read> targets_b: array<vec4<f32>>;
+
+fn add_colour(image: u32, c: u32, value: u32) {
+    if image == 0u {
+        atomicAdd(&accum_colour_a[c], value);
+    } else {
+        atomicAdd(&accum_colour_b[c], value);
+    }
+}
 
 fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
     let w = params.width;
@@ -36,19 +50,20 @@ fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
         if !key_passes(key, depth[u32(j)], params.tol_abs, params.tol_rel) {
             continue;
         }
-        let base = u32(j) * ACCUM_STRIDE + image * 6u;
+        let base = u32(j) * 4u;
         let s = wt * ACCUM_SCALE;
-        atomicAdd(&accum[base + 0u], u32(round(colour.x * s)));
-        atomicAdd(&accum[base + 1u], u32(round(colour.y * s)));
-        atomicAdd(&accum[base + 2u], u32(round(colour.z * s)));
+        add_colour(image, base + 0u, u32(round(colour.x * s)));
+        add_colour(image, base + 1u, u32(round(colour.y * s)));
+        add_colour(image, base + 2u, u32(round(colour.z * s)));
         // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
         if params.opaque == 0u {
-            atomicAdd(&accum[base + 3u], u32(round(colour.w * s)));
+            add_colour(image, base + 3u, u32(round(colour.w * s)));
         }
+        let wbase = base + image * 2u;
         if params.fusion_confidence > 0.0 {
-            atomicAdd(&accum[base + 4u], u32(round(conf * s)));
+            atomicAdd(&accum_weights[wbase], u32(round(conf * s)));
         }
-        atomicAdd(&accum[base + 5u], u32(round(s)));
+        atomicAdd(&accum_weights[wbase + 1u], u32(round(s)));
     }
 }
 
@@ -104,7 +119,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let key = keys[id.z * w * h + i];
     if params.target_mode != 0u {
-        let dst = targets[id.z * w * h + i];
+        let dst = select(targets_b[i], targets_a[i], id.z == 0u);
         let m = dst.z;
         let sub = sub_samples(m);
         if sub == 1u {

@@ -10,8 +10,9 @@
 @group(0) @binding(2) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> keys: array<u32>;
 @group(0) @binding(4) var<storage, read_write> depth: array<atomic<u32>>;
-// Target mode only: per source pixel of A then B, (target x, target y, magnification, unused).
-@group(0) @binding(5) var<storage, read> targets: array<vec4<f32>>;
+// Target mode only: per source pixel of A / of B, (target x, target y, magnification, unused).
+@group(0) @binding(5) var<storage, read> targets_a: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> targets_b: array<vec4<f32>>;
 
 fn depth_test(pos: vec2<f32>, key: u32) {
     let w = params.width;
@@ -42,7 +43,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let key = keys[id.z * w * h + i];
     if params.target_mode != 0u {
-        let dst = targets[id.z * w * h + i];
+        let dst = select(targets_b[i], targets_a[i], id.z == 0u);
         let m = dst.z;
         let sub = sub_samples(m);
         for (var v = 0u; v < sub; v++) {

@@ -10,10 +10,12 @@
 @group(0) @binding(2) var<storage, read> flow_ab: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(4) var<storage, read> labels_closed: array<u32>;
-@group(0) @binding(5) var<storage, read_write> targets: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> mask: array<f32>;
+// A's and B's targets in two buffers, so that neither outgrows the storage binding limit.
+@group(0) @binding(5) var<storage, read_write> targets_a: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> targets_b: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> mask: array<f32>;
 // [0]: pixels clamped at m_max (the zoom would pass them), [1]: pixels clamped at m_min.
-@group(0) @binding(7) var<storage, read_write> stats: array<atomic<u32>>;
+@group(0) @binding(8) var<storage, read_write> stats: array<atomic<u32>>;
 
 @compute @workgroup_size(8, 8, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -52,8 +54,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let c = vec2<f32>(params.cx, params.cy);
     let pos = select(c + m * (q - c), q, m == 1.0);
-    targets[j] = vec4<f32>(pos, m, 0.0);
+    let dst = vec4<f32>(pos, m, 0.0);
     if id.z == 0u {
+        targets_a[i] = dst;
         mask[i] = select(0.0, 1.0, labels_closed[j] > 0u);
+    } else {
+        targets_b[i] = dst;
     }
 }

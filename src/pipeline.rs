@@ -555,7 +555,7 @@ impl Renderer {
             ));
         }
         let gpu = self.gpu();
-        gpu.check_size(w, h, 64)?;
+        gpu.check_size(w, h, crate::views::MAX_BINDING_BYTES_PER_PIXEL)?;
         let colour = self.pass_set::<crate::align::colour::ColourPasses>()?;
         let flow = self.pass_set::<crate::flow::FlowPasses>()?;
         let views = self.pass_set::<crate::views::ViewPasses>()?;

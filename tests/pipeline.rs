@@ -34,3 +34,31 @@ fn resident_interpolation_matches_the_staged_pipeline() {
     let registering = PipelineOptions::default();
     assert!(r.interpolate_resident(a, b, &ts, &registering).is_err());
 }
+
+/// 2560×1440 needs 236 MB for a 64-byte-a-pixel buffer, beyond lavapipe's 128 MiB storage
+/// binding limit; with no binding wider than 16 bytes a pixel it fits (up to 3840×2160). On
+/// adapters with larger limits this checks only that the interpolation is right.
+#[test]
+fn interpolates_frames_beyond_two_megapixels() {
+    let (w, h) = (2560u32, 1440u32);
+    let shift = 4.0f32;
+    let colour_at = |x: f32, y: f32| -> [f32; 4] {
+        let v = |k: f32| 0.5 + 0.25 * (x * 0.045 + k).sin() * (y * 0.035 - k).cos();
+        [v(0.0), v(1.3), v(2.1), 1.0]
+    };
+    let image = |dx: f32| closeup::Image {
+        width: w,
+        height: h,
+        pixels: (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x as f32 + dx, y as f32)))
+            .map(|(x, y)| colour_at(x, y))
+            .collect(),
+    };
+    // B sees the pattern moved left by `shift` pixels; the view at 0.5 by half of it.
+    let (a, b, truth) = (image(0.0), image(shift), image(shift / 2.0));
+    let (views, _) = common::renderer()
+        .interpolate_resident(&a, &b, &[0.5], &PipelineOptions::for_video())
+        .unwrap();
+    let p = closeup::eval::psnr(&views[0], &truth, None);
+    assert!(p >= 35.0, "{w}x{h} view at t = 0.5: {p:.2} dB");
+}

@@ -29,8 +29,6 @@ struct ViewPassParams {
 // Fixed-point scale of the colour·weight accumulators: 2^14 leaves room for 2^18 full-weight
 // splats of one image on one pixel before a u32 overflows.
 const ACCUM_SCALE: f32 = 16384.0;
-// u32s per target pixel: per image r, g, b, a, confidence, weight.
-const ACCUM_STRIDE: u32 = 12u;
 // Depth key: bit 31 = visible in the other image, bits 8..30 = parallax in 1/64 px,
 // bits 0..7 = 1 + confidence * 254 (so a written key is never 0, the empty value).
 const KEY_VISIBLE: u32 = 0x80000000u;

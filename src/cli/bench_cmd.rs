@@ -77,7 +77,7 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
     let renderer = global.renderer()?;
     renderer
         .gpu()
-        .check_size(width, height, 64)
+        .check_size(width, height, closeup::views::MAX_BINDING_BYTES_PER_PIXEL)
         .map_err(closeup::Error::from)?;
     let options = PipelineOptions::for_video();
     let ts = [0.5f32];

@@ -31,8 +31,11 @@ pub const T_MAX: f32 = 1.5;
 /// Fixed-point scale of the accumulators (keep in sync with `ACCUM_SCALE` in
 /// shaders/shared/view_params.wgsl).
 pub const ACCUM_SCALE: f32 = 16384.0;
-/// u32s per target pixel in the accumulator: per image r, g, b, a, confidence, weight.
-pub const ACCUM_STRIDE: usize = 12;
+/// Bytes per pixel of the largest buffer any view or close-up pass binds. Per-pixel state
+/// wider than a `vec4` is split across buffers (the accumulators into three, the close-up's
+/// targets into two), so the size limit is the storage binding limit over 16 bytes: 3840×2160 on
+/// lavapipe's 128 MiB.
+pub const MAX_BINDING_BYTES_PER_PIXEL: u64 = 16;
 
 /// Parameters of the splatting, fusion and hole filling.
 #[derive(Clone, Debug, PartialEq)]
@@ -189,7 +192,11 @@ pub fn both_opaque(a: &Image, b: &Image) -> bool {
 struct ViewResources {
     keys: wgpu::Buffer,
     depth: wgpu::Buffer,
-    accum: wgpu::Buffer,
+    /// Fixed-point sums per target pixel, four u32s each: A's r, g, b, a; B's; (A's
+    /// confidence, A's weight, B's confidence, B's weight).
+    accum_colour_a: wgpu::Buffer,
+    accum_colour_b: wgpu::Buffer,
+    accum_weights: wgpu::Buffer,
     /// Per hole-pyramid level: colour (vec4) and (coverage, parallax) (vec2); level 0 is the
     /// fused view.
     colour: Vec<wgpu::Buffer>,
@@ -308,7 +315,9 @@ impl ViewPasses {
         let r = Arc::new(ViewResources {
             keys: gpu.storage_buffer("views keys", n * 2 * 4),
             depth: gpu.storage_buffer("views depth", n * 4),
-            accum: gpu.storage_buffer("views accum", n * ACCUM_STRIDE as u64 * 4),
+            accum_colour_a: gpu.storage_buffer("views accum colour A", n * 16),
+            accum_colour_b: gpu.storage_buffer("views accum colour B", n * 16),
+            accum_weights: gpu.storage_buffer("views accum weights", n * 16),
             colour: holes.colour,
             aux: holes.aux,
             sizes,
@@ -392,8 +401,8 @@ impl ViewPasses {
     }
 
     /// Like [`ViewPasses::record`] for one t, but each source pixel lands where `targets` says
-    /// instead of at its scaled-flow position: `targets` holds, per source pixel of A then of B
-    /// (`2 × width × height` entries of `vec4<f32>`), the target position of its centre and its
+    /// instead of at its scaled-flow position: `targets` holds, per source pixel of A and of B
+    /// (`width × height` entries of `vec4<f32>` each), the target position of its centre and its
     /// local magnification m, and the pixel is splatted as ⌈m⌉² (at most 16) sub-samples over
     /// its m × m footprint. Keys, z-test, fusion by t and hole filling are those of the views; a
     /// target that is exactly the scaled-flow position with m = 1 splats exactly like a view.
@@ -406,18 +415,20 @@ impl ViewPasses {
         inputs: &ViewInputs<'_>,
         t: f32,
         params: &ViewParams,
-        targets: &wgpu::Buffer,
+        targets: [&wgpu::Buffer; 2],
         output: &wgpu::Buffer,
     ) -> Result<()> {
         let n = inputs.width as u64 * inputs.height as u64;
-        if targets.size() < 2 * n * 16 {
-            return Err(Error::Invalid(format!(
-                "splat targets buffer holds {} bytes, {}x{} needs {}",
-                targets.size(),
-                inputs.width,
-                inputs.height,
-                2 * n * 16
-            )));
+        for (name, buf) in ["A", "B"].iter().zip(targets) {
+            if buf.size() < n * 16 {
+                return Err(Error::Invalid(format!(
+                    "splat targets buffer of {name} holds {} bytes, {}x{} needs {}",
+                    buf.size(),
+                    inputs.width,
+                    inputs.height,
+                    n * 16
+                )));
+            }
         }
         let r = self.prepare(gpu, encoder, inputs, &[t], params, &[output], None)?;
         self.record_view(
@@ -451,7 +462,7 @@ impl ViewPasses {
             check_t(t)?;
         }
         let (w, h) = (inputs.width, inputs.height);
-        gpu.check_size(w, h, ACCUM_STRIDE as u64 * 4)?;
+        gpu.check_size(w, h, MAX_BINDING_BYTES_PER_PIXEL)?;
         let n = w as u64 * h as u64;
         let need = [
             ("image A", inputs.image_a, 16),
@@ -517,7 +528,7 @@ impl ViewPasses {
         r: &ViewResources,
         t: f32,
         params: &ViewParams,
-        targets: Option<&wgpu::Buffer>,
+        targets: Option<[&wgpu::Buffer; 2]>,
         out: &wgpu::Buffer,
         mut timer: Option<&mut Timer>,
     ) {
@@ -527,7 +538,7 @@ impl ViewPasses {
         let mut gpu_params = params.gpu_params(w, h, t);
         gpu_params.target_mode = targets.is_some() as u32;
         gpu_params.opaque = inputs.opaque as u32;
-        let target_buf = targets.unwrap_or(&self.no_targets);
+        let [targets_a, targets_b] = targets.unwrap_or([&self.no_targets, &self.no_targets]);
         let u = gpu.uniform_buffer("views params", &gpu_params);
         let depth_bind = gpu.bind_buffers(
             "splat_depth",
@@ -538,7 +549,8 @@ impl ViewPasses {
                 inputs.flow_ba,
                 &r.keys,
                 &r.depth,
-                target_buf,
+                targets_a,
+                targets_b,
             ],
         );
         let accum_bind = gpu.bind_buffers(
@@ -552,8 +564,11 @@ impl ViewPasses {
                 inputs.flow_ba,
                 &r.keys,
                 &r.depth,
-                &r.accum,
-                target_buf,
+                &r.accum_colour_a,
+                &r.accum_colour_b,
+                &r.accum_weights,
+                targets_a,
+                targets_b,
             ],
         );
         let fuse_bind = gpu.bind_buffers(
@@ -562,7 +577,9 @@ impl ViewPasses {
             &[
                 &u,
                 &r.depth,
-                &r.accum,
+                &r.accum_colour_a,
+                &r.accum_colour_b,
+                &r.accum_weights,
                 &r.colour[0],
                 &r.aux[0],
                 &r.diff.colour[0],
@@ -576,7 +593,9 @@ impl ViewPasses {
             &[&u, &r.diff.colour[0], &r.transfer, &r.colour[0]],
         );
         encoder.clear_buffer(&r.depth, 0, None);
-        encoder.clear_buffer(&r.accum, 0, None);
+        for accum in [&r.accum_colour_a, &r.accum_colour_b, &r.accum_weights] {
+            encoder.clear_buffer(accum, 0, None);
+        }
         // One compute pass per stage, so each gets its own timestamps.
         {
             let mut pass = timed_pass(encoder, "views splat depth", timer.as_deref_mut());
@@ -755,7 +774,7 @@ impl Renderer {
         params.validate()?;
         let (w, h) = (a.width, a.height);
         let gpu = self.gpu();
-        gpu.check_size(w, h, ACCUM_STRIDE as u64 * 4)?;
+        gpu.check_size(w, h, MAX_BINDING_BYTES_PER_PIXEL)?;
         let passes = self.pass_set::<ViewPasses>()?;
         let n = w as usize * h as usize;
         let uploaded = UploadedInputs::new(gpu, a, b, [flow_ab, flow_ba], [conf_ab, conf_ba]);

@@ -350,7 +350,7 @@ impl Renderer {
         params.validate(w, h)?;
         view_params.validate()?;
         let gpu = self.gpu();
-        gpu.check_size(w, h, crate::views::ACCUM_STRIDE as u64 * 4)?;
+        gpu.check_size(w, h, crate::views::MAX_BINDING_BYTES_PER_PIXEL)?;
         let zp = self.pass_set::<ZoomPasses>()?;
         let vp = self.pass_set::<ViewPasses>()?;
         let n = w as usize * h as usize;
@@ -535,7 +535,10 @@ impl Renderer {
         base.parallax_c = parallax_centre;
 
         // 4. Magnification and targets, the view at t, the close-up, the baseline and overlay.
-        let targets = gpu.storage_buffer("zoom targets", 2 * n64 * 16);
+        let targets = [
+            gpu.storage_buffer("zoom targets A", n64 * 16),
+            gpu.storage_buffer("zoom targets B", n64 * 16),
+        ];
         let mask = gpu.storage_buffer("zoom mask", n64 * 4);
         let stats = gpu.storage_buffer("zoom clamp counts", 16);
         let bytes = n64 * 16;
@@ -551,7 +554,8 @@ impl Renderer {
                 fab,
                 fba,
                 &labels_closed,
-                &targets,
+                &targets[0],
+                &targets[1],
                 &mask,
                 &stats,
             ],
@@ -583,7 +587,7 @@ impl Renderer {
             &inputs,
             params.t,
             view_params,
-            &targets,
+            [&targets[0], &targets[1]],
             &closeup,
         )?;
         let bind = gpu.bind_buffers(
