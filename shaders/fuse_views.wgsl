@@ -1,7 +1,7 @@
 // Fusion of the two splatted images at one target pixel: each image's normalised colour weighted
-// by its fusion weight ((1 − t) for A, t for B) × coverage, × confidence as far as
-// fusion_confidence asks. Writes the colour and,
-// for the hole filling, (coverage, parallax of the winning surface); coverage 0 marks a hole.
+// by its fusion weight ((1 − t) for A, t for B) × coverage (× confidence as far as
+// fusion_confidence asks). Writes the colour and, for the hole filling, (coverage, parallax of
+// the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
 // smaller coverage) and how far the fused colour's share of B is from t: where only one image
 // sees a surface (an occlusion strip), or confidence favours one image, the colour carries too

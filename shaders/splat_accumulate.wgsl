@@ -16,7 +16,7 @@
 @group(0) @binding(6) var<storage, read> depth: array<u32>;
 // Per target pixel: A's r, g, b, a sums; B's; (A's confidence, A's weight, B's confidence,
 // B's weight). Three buffers of 16 bytes a pixel rather than one of 48, so that no binding
-// outgrows the storage binding limit (128 MiB on lavapipe) below 3840×2160.
+// outgrows the storage binding limit up to 3840×2160 on lavapipe (128 MiB).
 @group(0) @binding(7) var<storage, read_write> accum_colour_a: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> accum_colour_b: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read_write> accum_weights: array<atomic<u32>>;

@@ -7,8 +7,7 @@
 //! accumulation pass sums colour·weight of the splats near the winning surface in fixed point
 //! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t` and coverage (confidence too where
 //! [`ViewParams::fusion_confidence`] asks for it), and a background-biased push-pull pyramid
-//! fills the disocclusions. Integer atomics only, so the
-//! output is bit-identical run to run.
+//! fills the disocclusions. Integer atomics only, so the output is bit-identical run to run.
 //!
 //! The GPU-resident core is [`ViewPasses::record`]; [`Renderer::views_from_flow`] and
 //! [`Renderer::interpolate`] are host-side conveniences over it.

@@ -9,7 +9,7 @@ use crate::types::{FlowField, Image};
 
 /// u32s per target pixel in the reference's accumulator: per image r, g, b, a, confidence,
 /// weight. The GPU keeps the same sums in three buffers (shaders/splat_accumulate.wgsl).
-pub const ACCUM_STRIDE: usize = 12;
+const ACCUM_STRIDE: usize = 12;
 const KEY_VISIBLE: u32 = 0x8000_0000;
 const PARALLAX_STEPS: f32 = 64.0;
 const PARALLAX_MAX_Q: u32 = 0x7f_ffff;
