@@ -424,3 +424,90 @@ fn bench_json_has_the_documented_fields() {
             .any(|p| p["name"].as_str().unwrap().starts_with("views")));
     }
 }
+
+/// Bits per channel of a PNG on disk.
+fn png_depth(path: &Path) -> closeup::io::BitDepth {
+    closeup::io::read_image_with_info(path).unwrap().1.bit_depth
+}
+
+#[test]
+fn outputs_keep_sixteen_bit_inputs_sixteen_bit() {
+    use closeup::io::BitDepth;
+    let dir = temp_dir("cli_bit_depth");
+    let (a8, b8) = (dir.join("a8.png"), dir.join("b8.png"));
+    write_test_image(&a8, 48, 40, 0.0);
+    write_test_image(&b8, 48, 40, 0.7);
+    let (a16, b16) = (dir.join("a16.png"), dir.join("b16.png"));
+    for (src, dst) in [(&a8, &a16), (&b8, &b16)] {
+        let img = closeup::io::read_image(src).unwrap();
+        closeup::io::write_png16(dst, &img).unwrap();
+    }
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    for (a, b, depth) in [
+        (&a8, &b8, BitDepth::Eight),
+        (&a16, &b16, BitDepth::Sixteen),
+        // One deeper input is enough for the outputs to keep its precision.
+        (&a8, &b16, BitDepth::Sixteen),
+    ] {
+        let view = dir.join("view.png");
+        let zoom = dir.join("zoom.png");
+        let simple = dir.join("simple.png");
+        let out = closeup(&[
+            "interpolate",
+            &s(a),
+            &s(b),
+            "-t",
+            "0.5",
+            "-o",
+            &s(&view),
+            "-q",
+        ]);
+        assert_success(&out);
+        let out = closeup(&[
+            "zoom",
+            &s(a),
+            &s(b),
+            "--zoom",
+            "1.5",
+            "-o",
+            &s(&zoom),
+            "--simple",
+            &s(&simple),
+            "-q",
+        ]);
+        assert_success(&out);
+        for p in [&view, &zoom, &simple] {
+            assert_eq!(
+                png_depth(p),
+                depth,
+                "{} from {} and {}",
+                p.display(),
+                s(a),
+                s(b)
+            );
+        }
+    }
+    // Sequence mode: the input frames' depth, and the original frames kept exactly.
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    std::fs::copy(&a16, frames.join("f_0.png")).unwrap();
+    std::fs::copy(&b16, frames.join("f_1.png")).unwrap();
+    let seq = dir.join("seq");
+    let out = closeup(&[
+        "sequence",
+        &s(&frames),
+        "-o",
+        &s(&seq),
+        "--factor",
+        "2",
+        "--quiet",
+    ]);
+    assert_success(&out);
+    let written = files_in(&seq);
+    assert_eq!(written.len(), 3, "{written:?}");
+    for name in &written {
+        assert_eq!(png_depth(&seq.join(name)), BitDepth::Sixteen, "{name}");
+    }
+    let first = closeup::io::read_image(seq.join(&written[0])).unwrap();
+    assert_eq!(first, closeup::io::read_image(&a16).unwrap());
+}

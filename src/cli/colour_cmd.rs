@@ -31,8 +31,9 @@ pub struct ColourArgs {
 
 pub fn run(global: &GlobalArgs, args: ColourArgs) -> CliResult {
     let target: ColourTarget = args.to.parse().map_err(Failure::Usage)?;
-    let a = io::read_image(&args.a).map_err(anyhow::Error::from)?;
-    let b = io::read_image(&args.b).map_err(anyhow::Error::from)?;
+    let (a, info_a) = io::read_image_with_info(&args.a).map_err(anyhow::Error::from)?;
+    let (b, info_b) = io::read_image_with_info(&args.b).map_err(anyhow::Error::from)?;
+    let output_depth = super::output_depth([info_a, info_b]);
     let renderer = global.renderer()?;
     let out = renderer.colour_correct(&a, &b, target)?;
     for w in out.fallbacks() {
@@ -41,10 +42,12 @@ pub fn run(global: &GlobalArgs, args: ColourArgs) -> CliResult {
     if let Some(path) = &args.lut {
         io::write_bytes_atomic(path, out.lut_b.to_csv().as_bytes()).map_err(anyhow::Error::from)?;
     }
-    io::write_png(&args.output, &out.corrected_b).map_err(anyhow::Error::from)?;
+    io::write_png_with_depth(&args.output, &out.corrected_b, output_depth)
+        .map_err(anyhow::Error::from)?;
     match (&args.a_output, target) {
         (Some(path), ColourTarget::Mean) => {
-            io::write_png(path, &out.corrected_a).map_err(anyhow::Error::from)?
+            io::write_png_with_depth(path, &out.corrected_a, output_depth)
+                .map_err(anyhow::Error::from)?
         }
         (Some(_), ColourTarget::A) => {
             return Err(Failure::Usage(

@@ -149,7 +149,7 @@ pub struct FlowArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
-    let (a, b) = super::read_pair(&args.a, &args.b)?;
+    let super::Pair { a, b, .. } = super::read_pair(&args.a, &args.b)?;
     let min = closeup::flow::MIN_SIDE;
     if a.width < min || a.height < min {
         return Err(Failure::Runtime(anyhow!(

@@ -62,7 +62,7 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
         )));
     }
     let options = args.pipeline.options()?;
-    let (a, b) = super::read_pair(&args.a, &args.b)?;
+    let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let started = std::time::Instant::now();
     let ts32: Vec<f32> = ts.iter().map(|&t| t as f32).collect();
@@ -72,10 +72,11 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
         None => None,
     };
     for (&t, view) in ts.iter().zip(&views) {
-        io::write_png(output_path(&args.output, t), view).map_err(anyhow::Error::from)?;
+        io::write_png_with_depth(output_path(&args.output, t), view, output_depth)
+            .map_err(anyhow::Error::from)?;
     }
     if let (Some(path), Some(img)) = (&args.overlay, &overlay) {
-        io::write_png(path, img).map_err(anyhow::Error::from)?;
+        io::write_png_with_depth(path, img, output_depth).map_err(anyhow::Error::from)?;
     }
     if !global.quiet {
         eprintln!(

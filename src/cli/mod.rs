@@ -108,13 +108,20 @@ pub fn run(cli: Cli) -> CliResult {
     }
 }
 
+/// The two input images of a pair command, and the bit depth its image outputs are written
+/// with: 16-bit where either input is deeper than 8 bits, so their precision is kept.
+pub struct Pair {
+    pub a: closeup::Image,
+    pub b: closeup::Image,
+    pub output_depth: closeup::io::BitDepth,
+}
+
 /// Reads the two input images of a pair command; they must be the same size.
-pub fn read_pair(
-    a: &std::path::Path,
-    b: &std::path::Path,
-) -> Result<(closeup::Image, closeup::Image), Failure> {
-    let ia = closeup::io::read_image(a).map_err(|e| Failure::Runtime(e.into()))?;
-    let ib = closeup::io::read_image(b).map_err(|e| Failure::Runtime(e.into()))?;
+pub fn read_pair(a: &std::path::Path, b: &std::path::Path) -> Result<Pair, Failure> {
+    let read = |p| closeup::io::read_image_with_info(p).map_err(|e| Failure::Runtime(e.into()));
+    let (ia, info_a) = read(a)?;
+    let (ib, info_b) = read(b)?;
+    let output_depth = output_depth([info_a, info_b]);
     if (ia.width, ia.height) != (ib.width, ib.height) {
         return Err(Failure::Runtime(anyhow::anyhow!(
             "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
@@ -126,7 +133,21 @@ pub fn read_pair(
             ib.height
         )));
     }
-    Ok((ia, ib))
+    Ok(Pair {
+        a: ia,
+        b: ib,
+        output_depth,
+    })
+}
+
+/// 16-bit where any of the inputs is deeper than 8 bits, else 8-bit.
+pub fn output_depth(inputs: [closeup::io::ImageInfo; 2]) -> closeup::io::BitDepth {
+    use closeup::io::BitDepth;
+    if inputs.iter().any(|i| i.bit_depth != BitDepth::Eight) {
+        BitDepth::Sixteen
+    } else {
+        BitDepth::Eight
+    }
 }
 
 /// The pipeline options shared by flow, interpolate, zoom and sequence.

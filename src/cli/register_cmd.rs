@@ -26,7 +26,7 @@ pub struct RegisterArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
-    let (a, b) = super::read_pair(&args.a, &args.b)?;
+    let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let h = match &args.homography {
         Some(path) => align::read_homography(path)?,
@@ -48,6 +48,6 @@ pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
     if let Some(path) = &args.homography_out {
         align::write_homography(path, &h)?;
     }
-    io::write_png(&args.output, &out).map_err(anyhow::Error::from)?;
+    io::write_png_with_depth(&args.output, &out, output_depth).map_err(anyhow::Error::from)?;
     Ok(())
 }

@@ -58,7 +58,7 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         None => None,
     };
     let options = args.pipeline.options()?;
-    let (a, b) = super::read_pair(&args.a, &args.b)?;
+    let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     // The centre can only be checked against the image once its size is known; it is still a
     // usage error, and nothing has been written yet.
     if let Some(c) = centre {
@@ -73,12 +73,14 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         ..Default::default()
     };
     let out = renderer.synthesize_closeup(&a, &b, &params, &options)?;
-    io::write_png(&args.output, &out.image).map_err(anyhow::Error::from)?;
-    if let Some(p) = &args.simple {
-        io::write_png(p, &out.simple).map_err(anyhow::Error::from)?;
-    }
-    if let Some(p) = &args.overlay {
-        io::write_png(p, &out.overlay).map_err(anyhow::Error::from)?;
+    for (path, image) in [
+        (Some(&args.output), &out.image),
+        (args.simple.as_ref(), &out.simple),
+        (args.overlay.as_ref(), &out.overlay),
+    ] {
+        if let Some(path) = path {
+            io::write_png_with_depth(path, image, output_depth).map_err(anyhow::Error::from)?;
+        }
     }
     if let Some(p) = &args.mask {
         io::write_mask_png(p, &out.mask).map_err(anyhow::Error::from)?;

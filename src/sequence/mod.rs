@@ -217,6 +217,18 @@ pub fn run_sequence(
         }
     }
     let range = options.range.clone().unwrap_or(0..usize::MAX);
+    // Frames deeper than 8 bits give 16-bit output frames; decided by the input's first frame so
+    // that slices written by separate `--range` runs agree.
+    let depth = match input {
+        Input::Frames(paths) => match paths.first() {
+            Some(first) => match crate::io::read_image_with_info(first)?.1.bit_depth {
+                crate::io::BitDepth::Eight => crate::io::BitDepth::Eight,
+                _ => crate::io::BitDepth::Sixteen,
+            },
+            None => crate::io::BitDepth::Eight,
+        },
+        Input::Video { .. } => crate::io::BitDepth::Eight,
+    };
 
     // Decoder thread → this thread (GPU) → writer thread; queues are small and bounded.
     let (frame_tx, frame_rx) = sync_channel::<Result<(usize, Image)>>(3);
@@ -229,7 +241,7 @@ pub fn run_sequence(
             Input::Video { info, .. } => info.fps,
             Input::Frames(_) => options.fps,
         };
-        let writer = scope.spawn(move || write_frames(output, out_rx, fps, factor));
+        let writer = scope.spawn(move || write_frames(output, out_rx, fps, factor, depth));
         let result = drive(
             frame_rx,
             &out_tx,
@@ -415,6 +427,7 @@ fn write_frames(
     rx: Receiver<Work>,
     fps: (u32, u32),
     factor: usize,
+    depth: crate::io::BitDepth,
 ) -> Result<usize> {
     match output {
         Output::Folder(dir) => {
@@ -422,7 +435,11 @@ fn write_frames(
             for work in rx.iter() {
                 match work {
                     Work::Frame(i, image) => {
-                        crate::io::write_png(dir.join(output_frame_name(i)), &image)?;
+                        crate::io::write_png_with_depth(
+                            dir.join(output_frame_name(i)),
+                            &image,
+                            depth,
+                        )?;
                         written += 1;
                     }
                     Work::Done => break,
