@@ -1,6 +1,8 @@
 // Fusion of the two splatted images at one target pixel: each image's normalised colour weighted
-// by its fusion weight ((1 − t) for A, t for B) × coverage (× confidence as far as
-// fusion_confidence asks). Writes the colour and, for the hole filling, (coverage, parallax of
+// by its fusion weight ((1 − t) for A, t for B) × coverage² (× confidence as far as
+// fusion_confidence asks). Squared, the coverage trusts a surface's fringe, where the footprints
+// of its last pixels only graze a target pixel, less against an image that covers the pixel
+// fully (measured in the README's Scores). Writes the colour and, for the hole filling, (coverage, parallax of
 // the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
 // smaller coverage) and how far the fused colour's share of B is from t: where only one image
@@ -59,7 +61,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let cov = min(f32(wsum) / ACCUM_SCALE, 1.0);
         let conf_factor = (1.0 - params.fusion_confidence)
             + params.fusion_confidence * max(conf, CONF_FLOOR);
-        let fw = select(params.weight_b, params.weight_a, k == 0u) * cov * conf_factor;
+        let fw = select(params.weight_b, params.weight_a, k == 0u) * cov * cov * conf_factor;
         sum += fw * c;
         total += fw;
         coverage = max(coverage, cov);

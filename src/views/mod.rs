@@ -5,7 +5,7 @@
 //! other image, parallax, confidence). Per t: A's pixels splat to `p + t·F_AB(p)` and B's to
 //! `p + (1 − t)·F_BA(p)`; a depth pass resolves one shared z-buffer with `atomicMax`, an
 //! accumulation pass sums colour·weight of the splats near the winning surface in fixed point
-//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t` and coverage (confidence too where
+//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t` and coverage² (confidence too where
 //! [`ViewParams::fusion_confidence`] asks for it), and a background-biased push-pull pyramid
 //! fills the disocclusions. Integer atomics only, so the output is bit-identical run to run.
 //!
@@ -67,7 +67,8 @@ pub struct ViewParams {
 /// occlusion. A larger `depth_min_weight` (0.4) gained a little more with estimated flow but cost
 /// the exact-flow views of `moving` 3.8 dB, so it stays.
 ///
-/// `fusion_confidence` was 1 (confidence fully in the fusion weights). At 0 the views gain on all
+/// `fusion_confidence` was 1 (confidence fully in the fusion weights). At 0 (measured with the
+/// coverage in the weights unsquared) the views gain on all
 /// six scenes at 640×480 (layers 42.80 → 43.54, floor 53.56 → 53.57, thin 35.51 → 35.63, flat
 /// 54.60 → 54.76, exposure 41.11 → 41.49, moving 40.49 → 40.77 dB) and at 320×240 and 160×120
 /// (+0.03 to +0.76), close-ups move by at most 0.03 dB, the 14 Big Buck Bunny triplets gain

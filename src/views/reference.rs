@@ -262,7 +262,7 @@ pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
             let weight = if k == 0 { p.weight_a } else { p.weight_b };
             let conf_factor =
                 (1.0 - p.fusion_confidence) + p.fusion_confidence * conf.max(CONF_FLOOR);
-            let fw = weight * cov * conf_factor;
+            let fw = weight * cov * cov * conf_factor;
             for c in 0..4 {
                 colours[k][c] = accum[base + c] as f32 * inv;
                 sum[c] += fw * colours[k][c];
