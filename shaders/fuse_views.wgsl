@@ -2,8 +2,8 @@
 // by its fusion weight ((1 − t) for A, t for B) × coverage² (× confidence as far as
 // fusion_confidence asks). Squared, the coverage trusts a surface's fringe, where the footprints
 // of its last pixels only graze a target pixel, less against an image that covers the pixel
-// fully (measured in the README's Scores). Writes the colour and, for the hole filling, (coverage, parallax of
-// the winning surface); coverage 0 marks a hole.
+// fully (measured in the README's Scores). Writes the colour and, for the hole filling,
+// (coverage, parallax of the winning surface); coverage 0 marks a hole.
 // Also writes, for the colour transfer, B − A where both images cover the pixel (weight = the
 // smaller coverage) and how far the fused colour's share of B is from t: where only one image
 // sees a surface (an occlusion strip), or confidence favours one image, the colour carries too

@@ -121,7 +121,7 @@ pub fn read_pair(a: &std::path::Path, b: &std::path::Path) -> Result<Pair, Failu
     let read = |p| closeup::io::read_image_with_info(p).map_err(|e| Failure::Runtime(e.into()));
     let (ia, info_a) = read(a)?;
     let (ib, info_b) = read(b)?;
-    let output_depth = output_depth([info_a, info_b]);
+    let output_depth = closeup::io::BitDepth::for_outputs_of(&[info_a, info_b]);
     if (ia.width, ia.height) != (ib.width, ib.height) {
         return Err(Failure::Runtime(anyhow::anyhow!(
             "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",
@@ -138,16 +138,6 @@ pub fn read_pair(a: &std::path::Path, b: &std::path::Path) -> Result<Pair, Failu
         b: ib,
         output_depth,
     })
-}
-
-/// 16-bit where any of the inputs is deeper than 8 bits, else 8-bit.
-pub fn output_depth(inputs: [closeup::io::ImageInfo; 2]) -> closeup::io::BitDepth {
-    use closeup::io::BitDepth;
-    if inputs.iter().any(|i| i.bit_depth != BitDepth::Eight) {
-        BitDepth::Sixteen
-    } else {
-        BitDepth::Eight
-    }
 }
 
 /// The pipeline options shared by flow, interpolate, zoom and sequence.

@@ -19,6 +19,18 @@ pub enum BitDepth {
     Float32,
 }
 
+impl BitDepth {
+    /// The depth to write outputs made from these inputs with: 16-bit where any of them is
+    /// deeper than 8 bits (PNG holds no float), so their precision is kept; else 8-bit.
+    pub fn for_outputs_of(inputs: &[ImageInfo]) -> BitDepth {
+        if inputs.iter().any(|i| i.bit_depth != BitDepth::Eight) {
+            BitDepth::Sixteen
+        } else {
+            BitDepth::Eight
+        }
+    }
+}
+
 /// What the source file looked like, so that outputs can keep its precision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ImageInfo {

@@ -221,10 +221,9 @@ pub fn run_sequence(
     // that slices written by separate `--range` runs agree.
     let depth = match input {
         Input::Frames(paths) => match paths.first() {
-            Some(first) => match crate::io::read_image_with_info(first)?.1.bit_depth {
-                crate::io::BitDepth::Eight => crate::io::BitDepth::Eight,
-                _ => crate::io::BitDepth::Sixteen,
-            },
+            Some(first) => {
+                crate::io::BitDepth::for_outputs_of(&[crate::io::read_image_with_info(first)?.1])
+            }
             None => crate::io::BitDepth::Eight,
         },
         Input::Video { .. } => crate::io::BitDepth::Eight,
