@@ -580,12 +580,14 @@ impl Renderer {
             (None, None)
         };
 
+        // Views are rendered and read back in batches (all at once unless there are many).
+        let batch = crate::views::views_per_batch(gpu, n as u64).min(ts.len());
         let mut slot = resident.resources.lock().unwrap_or_else(|p| p.into_inner());
         if slot
             .as_ref()
-            .is_none_or(|r| (r.width, r.height, r.views) != (w, h, ts.len()))
+            .is_none_or(|r| (r.width, r.height, r.views) != (w, h, batch))
         {
-            *slot = Some(resident.allocate(gpu, &colour, w, h, ts.len()));
+            *slot = Some(resident.allocate(gpu, &colour, w, h, batch));
         }
         let r = slot.as_ref().expect("allocated above");
         gpu.queue
@@ -660,35 +662,54 @@ impl Renderer {
         };
         let render_a = corrected(&lut_a, &r.flow_in_a, &r.image_a);
         let render_b = corrected(&lut_b, &r.flow_in_b, &r.image_b);
-        let outputs: Vec<&wgpu::Buffer> = r.outputs.iter().collect();
-        views.record(
-            gpu,
-            &mut encoder,
-            &crate::views::ViewInputs {
-                image_a: render_a,
-                image_b: render_b,
-                flow_ab: &r.forward,
-                flow_ba: &r.backward,
-                conf_ab: &r.confidence_forward,
-                conf_ba: &r.confidence_backward,
-                width: w,
-                height: h,
-                // The colour LUT maps colour channels only: alpha stays as uploaded.
-                opaque: crate::views::both_opaque(a, b),
-            },
-            ts,
-            &options.views,
-            &outputs,
-            Some(&mut timer),
-        )?;
+        let inputs = crate::views::ViewInputs {
+            image_a: render_a,
+            image_b: render_b,
+            flow_ab: &r.forward,
+            flow_ba: &r.backward,
+            conf_ab: &r.confidence_forward,
+            conf_ba: &r.confidence_backward,
+            width: w,
+            height: h,
+            // The colour LUT maps colour channels only: alpha stays as uploaded.
+            opaque: crate::views::both_opaque(a, b),
+        };
         let bytes = n as u64 * 16;
-        for (k, out) in r.outputs.iter().enumerate() {
-            encoder.copy_buffer_to_buffer(out, 0, &r.staging, k as u64 * bytes, bytes);
+        let mut out = Vec::with_capacity(ts.len());
+        let mut timings = Vec::new();
+        // The first batch shares the flow's encoder; later ones reuse its resident results.
+        let mut encoder = Some(encoder);
+        for (k, chunk) in ts.chunks(batch).enumerate() {
+            let mut enc = encoder.take().unwrap_or_else(|| {
+                gpu.device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("resident views"),
+                    })
+            });
+            let timed = k == 0;
+            let outputs: Vec<&wgpu::Buffer> = r.outputs[..chunk.len()].iter().collect();
+            views.record(
+                gpu,
+                &mut enc,
+                &inputs,
+                chunk,
+                &options.views,
+                &outputs,
+                timed.then_some(&mut *timer),
+            )?;
+            for (j, view) in outputs.iter().enumerate() {
+                enc.copy_buffer_to_buffer(view, 0, &r.staging, j as u64 * bytes, bytes);
+            }
+            if timed {
+                timer.resolve(&mut enc);
+            }
+            gpu.queue.submit([enc.finish()]);
+            let data: Vec<[f32; 4]> = gpu.map_read(&r.staging)?;
+            out.extend(crate::views::unpack_images(&data[..chunk.len() * n], w, h));
+            if timed {
+                timings = timer.results(gpu);
+            }
         }
-        timer.resolve(&mut encoder);
-        gpu.queue.submit([encoder.finish()]);
-        let data: Vec<[f32; 4]> = gpu.map_read(&r.staging)?;
-        let timings = timer.results(gpu);
-        Ok((crate::views::unpack_images(&data, w, h), timings))
+        Ok((out, timings))
     }
 }

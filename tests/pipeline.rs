@@ -36,10 +36,11 @@ fn resident_interpolation_matches_the_staged_pipeline() {
 }
 
 /// 2560×1440 needs 236 MB for a 64-byte-a-pixel buffer, beyond lavapipe's 128 MiB storage
-/// binding limit; with no binding wider than 16 bytes a pixel it fits (up to 3840×2160). On
+/// binding limit; with no binding wider than 16 bytes a pixel it fits (up to 3840×2160). Ten
+/// views of 59 MB each are more than one 512 MiB batch holds, so they come back in two. On
 /// adapters with larger limits this checks only that the interpolation is right.
 #[test]
-fn interpolates_frames_beyond_two_megapixels() {
+fn interpolates_many_views_of_frames_beyond_two_megapixels() {
     let (w, h) = (2560u32, 1440u32);
     let shift = 4.0f32;
     let colour_at = |x: f32, y: f32| -> [f32; 4] {
@@ -54,11 +55,15 @@ fn interpolates_frames_beyond_two_megapixels() {
             .map(|(x, y)| colour_at(x, y))
             .collect(),
     };
-    // B sees the pattern moved left by `shift` pixels; the view at 0.5 by half of it.
-    let (a, b, truth) = (image(0.0), image(shift), image(shift / 2.0));
+    // B sees the pattern moved left by `shift` pixels; the view at t by t times that.
+    let (a, b) = (image(0.0), image(shift));
+    let ts: Vec<f32> = (1..=10).map(|k| k as f32 / 10.0).collect();
     let (views, _) = common::renderer()
-        .interpolate_resident(&a, &b, &[0.5], &PipelineOptions::for_video())
+        .interpolate_resident(&a, &b, &ts, &PipelineOptions::for_video())
         .unwrap();
-    let p = closeup::eval::psnr(&views[0], &truth, None);
-    assert!(p >= 35.0, "{w}x{h} view at t = 0.5: {p:.2} dB");
+    assert_eq!(views.len(), ts.len());
+    for (&t, view) in ts.iter().zip(&views) {
+        let p = closeup::eval::psnr(view, &image(t * shift), None);
+        assert!(p >= 35.0, "{w}x{h} view at t = {t}: {p:.2} dB");
+    }
 }

@@ -779,42 +779,66 @@ impl Renderer {
         let n = w as usize * h as usize;
         let uploaded = UploadedInputs::new(gpu, a, b, [flow_ab, flow_ba], [conf_ab, conf_ba]);
         let bytes = n as u64 * 16;
-        let outputs: Vec<wgpu::Buffer> = (0..ts.len())
+        let batch = views_per_batch(gpu, n as u64).min(ts.len());
+        let outputs: Vec<wgpu::Buffer> = (0..batch)
             .map(|k| gpu.storage_buffer(&format!("view {k}"), bytes))
             .collect();
-        let out_refs: Vec<&wgpu::Buffer> = outputs.iter().collect();
         let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("views readback"),
-            size: bytes * ts.len() as u64,
+            size: bytes * batch as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("views"),
-            });
         let inputs = uploaded.inputs();
         let mut timer = passes.timer.lock().unwrap_or_else(|p| p.into_inner());
         timer.reset();
-        passes.record(
-            gpu,
-            &mut encoder,
-            &inputs,
-            ts,
-            params,
-            &out_refs,
-            Some(&mut timer),
-        )?;
-        for (k, out) in outputs.iter().enumerate() {
-            encoder.copy_buffer_to_buffer(out, 0, &staging, k as u64 * bytes, bytes);
+        let mut views = Vec::with_capacity(ts.len());
+        let mut timings = Vec::new();
+        for (k, chunk) in ts.chunks(batch).enumerate() {
+            let mut encoder = gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("views"),
+                });
+            // Timestamps for the first batch only (it holds every view unless there are many).
+            let timed = k == 0;
+            let out_refs: Vec<&wgpu::Buffer> = outputs[..chunk.len()].iter().collect();
+            passes.record(
+                gpu,
+                &mut encoder,
+                &inputs,
+                chunk,
+                params,
+                &out_refs,
+                timed.then_some(&mut *timer),
+            )?;
+            for (j, out) in out_refs.iter().enumerate() {
+                encoder.copy_buffer_to_buffer(out, 0, &staging, j as u64 * bytes, bytes);
+            }
+            if timed {
+                timer.resolve(&mut encoder);
+            }
+            gpu.queue.submit([encoder.finish()]);
+            let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
+            views.extend(unpack_images(&data[..chunk.len() * n], w, h));
+            if timed {
+                timings = timer.results(gpu);
+            }
         }
-        timer.resolve(&mut encoder);
-        gpu.queue.submit([encoder.finish()]);
-        let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
-        let timings = timer.results(gpu);
-        Ok((unpack_images(&data, w, h), timings))
+        Ok((views, timings))
     }
+}
+
+/// Most bytes one batch of views may hold on the GPU and in its readback buffer. Many views of
+/// a large frame (69 at 1920×1080 is 2.3 GB) would exceed the adapter's largest buffer
+/// (2 GiB on lavapipe) and double the memory peak; they are rendered and read back in batches
+/// of this size instead.
+const VIEW_BATCH_BYTES: u64 = 512 << 20;
+
+/// How many views of `pixels` pixels one batch holds (at least one).
+pub(crate) fn views_per_batch(gpu: &Gpu, pixels: u64) -> usize {
+    let budget = VIEW_BATCH_BYTES.min(gpu.limits.max_buffer_size);
+    (budget / (pixels * 16).max(1)).max(1) as usize
 }
 
 /// Images of `width` × `height` read back one after another in one buffer.
