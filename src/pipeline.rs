@@ -674,42 +674,17 @@ impl Renderer {
             // The colour LUT maps colour channels only: alpha stays as uploaded.
             opaque: crate::views::both_opaque(a, b),
         };
-        let bytes = n as u64 * 16;
-        let mut out = Vec::with_capacity(ts.len());
-        let mut timings = Vec::new();
+        let outputs: Vec<&wgpu::Buffer> = r.outputs.iter().collect();
         // The first batch shares the flow's encoder; later ones reuse its resident results.
-        let mut encoder = Some(encoder);
-        for (k, chunk) in ts.chunks(batch).enumerate() {
-            let mut enc = encoder.take().unwrap_or_else(|| {
-                gpu.device
-                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                        label: Some("resident views"),
-                    })
-            });
-            let timed = k == 0;
-            let outputs: Vec<&wgpu::Buffer> = r.outputs[..chunk.len()].iter().collect();
-            views.record(
-                gpu,
-                &mut enc,
-                &inputs,
-                chunk,
-                &options.views,
-                &outputs,
-                timed.then_some(&mut *timer),
-            )?;
-            for (j, view) in outputs.iter().enumerate() {
-                enc.copy_buffer_to_buffer(view, 0, &r.staging, j as u64 * bytes, bytes);
-            }
-            if timed {
-                timer.resolve(&mut enc);
-            }
-            gpu.queue.submit([enc.finish()]);
-            let data: Vec<[f32; 4]> = gpu.map_read(&r.staging)?;
-            out.extend(crate::views::unpack_images(&data[..chunk.len() * n], w, h));
-            if timed {
-                timings = timer.results(gpu);
-            }
-        }
-        Ok((out, timings))
+        views.render_in_batches(
+            gpu,
+            encoder,
+            &inputs,
+            ts,
+            &options.views,
+            &outputs,
+            &r.staging,
+            &mut timer,
+        )
     }
 }

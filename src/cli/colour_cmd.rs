@@ -33,7 +33,7 @@ pub fn run(global: &GlobalArgs, args: ColourArgs) -> CliResult {
     let target: ColourTarget = args.to.parse().map_err(Failure::Usage)?;
     let (a, info_a) = io::read_image_with_info(&args.a).map_err(anyhow::Error::from)?;
     let (b, info_b) = io::read_image_with_info(&args.b).map_err(anyhow::Error::from)?;
-    let output_depth = io::BitDepth::for_outputs_of(&[info_a, info_b]);
+    let output_depth = io::BitDepth::for_outputs_of(&[info_a.bit_depth, info_b.bit_depth]);
     let renderer = global.renderer()?;
     let out = renderer.colour_correct(&a, &b, target)?;
     for w in out.fallbacks() {

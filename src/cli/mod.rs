@@ -121,7 +121,7 @@ pub fn read_pair(a: &std::path::Path, b: &std::path::Path) -> Result<Pair, Failu
     let read = |p| closeup::io::read_image_with_info(p).map_err(|e| Failure::Runtime(e.into()));
     let (ia, info_a) = read(a)?;
     let (ib, info_b) = read(b)?;
-    let output_depth = closeup::io::BitDepth::for_outputs_of(&[info_a, info_b]);
+    let output_depth = closeup::io::BitDepth::for_outputs_of(&[info_a.bit_depth, info_b.bit_depth]);
     if (ia.width, ia.height) != (ib.width, ib.height) {
         return Err(Failure::Runtime(anyhow::anyhow!(
             "'{}' is {}x{} but '{}' is {}x{}: the images must be the same size",

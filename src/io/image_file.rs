@@ -4,7 +4,7 @@ use std::io::Cursor;
 use std::path::Path;
 
 use image::codecs::png::PngEncoder;
-use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageReader};
+use image::{DynamicImage, ExtendedColorType, ImageDecoder, ImageEncoder, ImageReader};
 
 use super::{write_bytes_atomic, IoError};
 use crate::types::{Image, Mask};
@@ -20,10 +20,10 @@ pub enum BitDepth {
 }
 
 impl BitDepth {
-    /// The depth to write outputs made from these inputs with: 16-bit where any of them is
-    /// deeper than 8 bits (PNG holds no float), so their precision is kept; else 8-bit.
-    pub fn for_outputs_of(inputs: &[ImageInfo]) -> BitDepth {
-        if inputs.iter().any(|i| i.bit_depth != BitDepth::Eight) {
+    /// The depth to write outputs made from inputs of these depths with: 16-bit where any of
+    /// them is deeper than 8 bits (PNG holds no float), so their precision is kept; else 8-bit.
+    pub fn for_outputs_of(inputs: &[BitDepth]) -> BitDepth {
+        if inputs.iter().any(|&d| d != BitDepth::Eight) {
             BitDepth::Sixteen
         } else {
             BitDepth::Eight
@@ -47,6 +47,31 @@ pub struct ImageInfo {
 /// the file has none. Zero-sized images are rejected.
 pub fn read_image(path: impl AsRef<Path>) -> Result<Image, IoError> {
     read_image_with_info(path).map(|(img, _)| img)
+}
+
+/// The bit depth of an image file, from its header alone (nothing is decoded), e.g. to choose
+/// the depth of outputs before the image itself is read.
+pub fn read_bit_depth(path: impl AsRef<Path>) -> Result<BitDepth, IoError> {
+    let path = path.as_ref();
+    let decode_err = |message: String| IoError::Decode {
+        path: path.to_path_buf(),
+        message,
+    };
+    let colour = ImageReader::open(path)
+        .map_err(|cause| IoError::Read {
+            path: path.to_path_buf(),
+            cause,
+        })?
+        .with_guessed_format()
+        .map_err(|e| decode_err(e.to_string()))?
+        .into_decoder()
+        .map_err(|e| decode_err(e.to_string()))?
+        .color_type();
+    Ok(match colour.bytes_per_pixel() / colour.channel_count() {
+        1 => BitDepth::Eight,
+        2 => BitDepth::Sixteen,
+        _ => BitDepth::Float32,
+    })
 }
 
 /// [`read_image`], also returning the source's bit depth and channels, e.g. so that a 16-bit

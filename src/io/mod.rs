@@ -21,8 +21,8 @@ pub use flo::{
 };
 pub use flow_colour::{flow_colour_wheel, flow_to_colour};
 pub use image_file::{
-    quantise16, quantise8, read_image, read_image_with_info, read_mask_png, write_mask_png,
-    write_png, write_png16, write_png_with_depth, BitDepth, ImageInfo,
+    quantise16, quantise8, read_bit_depth, read_image, read_image_with_info, read_mask_png,
+    write_mask_png, write_png, write_png16, write_png_with_depth, BitDepth, ImageInfo,
 };
 pub use parse::{parse_point, parse_size};
 

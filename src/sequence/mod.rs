@@ -222,7 +222,7 @@ pub fn run_sequence(
     let depth = match input {
         Input::Frames(paths) => match paths.first() {
             Some(first) => {
-                crate::io::BitDepth::for_outputs_of(&[crate::io::read_image_with_info(first)?.1])
+                crate::io::BitDepth::for_outputs_of(&[crate::io::read_bit_depth(first)?])
             }
             None => crate::io::BitDepth::Eight,
         },

@@ -357,6 +357,63 @@ impl ViewPasses {
     /// Records the views at every `ts[k]` into `outputs[k]` (`array<vec4<f32>>`, `width ×
     /// height`), reading only GPU buffers: nothing is read back, so a caller can chain this after
     /// its own flow passes in the same encoder.
+    /// The views at every t in batches of `outputs.len()`, each batch read back through
+    /// `staging` (at least `outputs.len()` views big) before the next is recorded. The first batch
+    /// goes into `first`, which may already hold the work the views read (the flow); later
+    /// batches get encoders of their own and reuse those results. Timestamps cover the first
+    /// batch only: it holds every view unless there are many.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn render_in_batches(
+        &self,
+        gpu: &Gpu,
+        first: wgpu::CommandEncoder,
+        inputs: &ViewInputs<'_>,
+        ts: &[f32],
+        params: &ViewParams,
+        outputs: &[&wgpu::Buffer],
+        staging: &wgpu::Buffer,
+        timer: &mut Timer,
+    ) -> Result<(Vec<Image>, Vec<PassTiming>)> {
+        let (w, h) = (inputs.width, inputs.height);
+        let n = w as usize * h as usize;
+        let bytes = n as u64 * 16;
+        let mut views = Vec::with_capacity(ts.len());
+        let mut timings = Vec::new();
+        let mut first = Some(first);
+        for (k, chunk) in ts.chunks(outputs.len().max(1)).enumerate() {
+            let mut encoder = first.take().unwrap_or_else(|| {
+                gpu.device
+                    .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                        label: Some("views batch"),
+                    })
+            });
+            let timed = k == 0;
+            let batch = &outputs[..chunk.len()];
+            self.record(
+                gpu,
+                &mut encoder,
+                inputs,
+                chunk,
+                params,
+                batch,
+                timed.then_some(&mut *timer),
+            )?;
+            for (j, view) in batch.iter().enumerate() {
+                encoder.copy_buffer_to_buffer(view, 0, staging, j as u64 * bytes, bytes);
+            }
+            if timed {
+                timer.resolve(&mut encoder);
+            }
+            gpu.queue.submit([encoder.finish()]);
+            let data: Vec<[f32; 4]> = gpu.map_read(staging)?;
+            views.extend(unpack_images(&data[..chunk.len() * n], w, h));
+            if timed {
+                timings = timer.results(gpu);
+            }
+        }
+        Ok((views, timings))
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn record(
         &self,
@@ -789,43 +846,24 @@ impl Renderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let inputs = uploaded.inputs();
+        let out_refs: Vec<&wgpu::Buffer> = outputs.iter().collect();
+        let encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("views"),
+            });
         let mut timer = passes.timer.lock().unwrap_or_else(|p| p.into_inner());
         timer.reset();
-        let mut views = Vec::with_capacity(ts.len());
-        let mut timings = Vec::new();
-        for (k, chunk) in ts.chunks(batch).enumerate() {
-            let mut encoder = gpu
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("views"),
-                });
-            // Timestamps for the first batch only (it holds every view unless there are many).
-            let timed = k == 0;
-            let out_refs: Vec<&wgpu::Buffer> = outputs[..chunk.len()].iter().collect();
-            passes.record(
-                gpu,
-                &mut encoder,
-                &inputs,
-                chunk,
-                params,
-                &out_refs,
-                timed.then_some(&mut *timer),
-            )?;
-            for (j, out) in out_refs.iter().enumerate() {
-                encoder.copy_buffer_to_buffer(out, 0, &staging, j as u64 * bytes, bytes);
-            }
-            if timed {
-                timer.resolve(&mut encoder);
-            }
-            gpu.queue.submit([encoder.finish()]);
-            let data: Vec<[f32; 4]> = gpu.map_read(&staging)?;
-            views.extend(unpack_images(&data[..chunk.len() * n], w, h));
-            if timed {
-                timings = timer.results(gpu);
-            }
-        }
-        Ok((views, timings))
+        passes.render_in_batches(
+            gpu,
+            encoder,
+            &uploaded.inputs(),
+            ts,
+            params,
+            &out_refs,
+            &staging,
+            &mut timer,
+        )
     }
 }
 
