@@ -511,3 +511,73 @@ fn outputs_keep_sixteen_bit_inputs_sixteen_bit() {
     let first = closeup::io::read_image(seq.join(&written[0])).unwrap();
     assert_eq!(first, closeup::io::read_image(&a16).unwrap());
 }
+
+#[test]
+fn outputs_take_the_format_their_extension_names() {
+    use closeup::io::BitDepth;
+    let dir = temp_dir("cli_formats");
+    let (a8, b8) = (dir.join("a.png"), dir.join("b.png"));
+    write_test_image(&a8, 48, 40, 0.0);
+    write_test_image(&b8, 48, 40, 0.7);
+    // 16-bit TIFF inputs: read, and kept 16-bit in a TIFF output.
+    let (a16, b16) = (dir.join("a16.tif"), dir.join("b16.tif"));
+    for (src, dst) in [(&a8, &a16), (&b8, &b16)] {
+        let img = closeup::io::read_image(src).unwrap();
+        closeup::io::write_image(dst, &img, BitDepth::Sixteen).unwrap();
+    }
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (view_tif, view_jpg) = (dir.join("view.tif"), dir.join("view.jpg"));
+    for (a, b, view) in [(&a16, &b16, &view_tif), (&a8, &b8, &view_jpg)] {
+        let out = closeup(&[
+            "interpolate",
+            &s(a),
+            &s(b),
+            "-t",
+            "0.5",
+            "-o",
+            &s(view),
+            "-q",
+        ]);
+        assert_success(&out);
+    }
+    assert_eq!(&std::fs::read(&view_tif).unwrap()[..2], b"II");
+    let (_, info) = closeup::io::read_image_with_info(&view_tif).unwrap();
+    assert_eq!(info.bit_depth, BitDepth::Sixteen);
+    assert_eq!(&std::fs::read(&view_jpg).unwrap()[..2], &[0xFF, 0xD8]);
+    // An extension that names no format is a usage error before any work, for every output.
+    let before = files_in(&dir);
+    for args in [
+        vec!["interpolate", "A", "B", "-t", "0.5", "-o", "out.bmp"],
+        vec![
+            "interpolate",
+            "A",
+            "B",
+            "-t",
+            "0.5",
+            "-o",
+            "o.png",
+            "--overlay",
+            "f.gif",
+        ],
+        vec![
+            "zoom", "A", "B", "--zoom", "2", "-o", "z.png", "--mask", "m.webp",
+        ],
+        vec!["flow", "A", "B", "-o", "ab.flo", "--viz", "v.exr"],
+        vec!["colour", "A", "B", "-o", "c.bmp"],
+        vec!["register", "A", "B", "-o", "r.ppm"],
+    ] {
+        let args: Vec<String> = args
+            .iter()
+            .map(|&x| match x {
+                "A" => s(&a8),
+                "B" => s(&b8),
+                name if name.contains('.') && !name.starts_with('0') => s(&dir.join(name)),
+                other => other.to_string(),
+            })
+            .collect();
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let line = assert_one_line_error(&closeup(&refs), 2);
+        assert!(line.contains("use .png, .jpg or .tif"), "{line}");
+        assert_eq!(files_in(&dir), before, "{refs:?} wrote something");
+    }
+}

@@ -31,6 +31,9 @@ pub struct ColourArgs {
 
 pub fn run(global: &GlobalArgs, args: ColourArgs) -> CliResult {
     let target: ColourTarget = args.to.parse().map_err(Failure::Usage)?;
+    super::check_image_outputs(
+        std::iter::once(args.output.as_path()).chain(args.a_output.as_deref()),
+    )?;
     let (a, info_a) = io::read_image_with_info(&args.a).map_err(anyhow::Error::from)?;
     let (b, info_b) = io::read_image_with_info(&args.b).map_err(anyhow::Error::from)?;
     let output_depth = io::BitDepth::for_outputs_of(&[info_a.bit_depth, info_b.bit_depth]);
@@ -42,12 +45,10 @@ pub fn run(global: &GlobalArgs, args: ColourArgs) -> CliResult {
     if let Some(path) = &args.lut {
         io::write_bytes_atomic(path, out.lut_b.to_csv().as_bytes()).map_err(anyhow::Error::from)?;
     }
-    io::write_png_with_depth(&args.output, &out.corrected_b, output_depth)
-        .map_err(anyhow::Error::from)?;
+    io::write_image(&args.output, &out.corrected_b, output_depth).map_err(anyhow::Error::from)?;
     match (&args.a_output, target) {
         (Some(path), ColourTarget::Mean) => {
-            io::write_png_with_depth(path, &out.corrected_a, output_depth)
-                .map_err(anyhow::Error::from)?
+            io::write_image(path, &out.corrected_a, output_depth).map_err(anyhow::Error::from)?
         }
         (Some(_), ColourTarget::A) => {
             return Err(Failure::Usage(

@@ -149,6 +149,12 @@ pub struct FlowArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
+    super::check_image_outputs(
+        args.viz
+            .iter()
+            .chain(&args.confidence)
+            .map(PathBuf::as_path),
+    )?;
     let super::Pair { a, b, .. } = super::read_pair(&args.a, &args.b)?;
     let min = closeup::flow::MIN_SIDE;
     if a.width < min || a.height < min {
@@ -175,15 +181,19 @@ pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
         io::write_flo(path, &out.backward).map_err(anyhow::Error::from)?;
     }
     if let Some(path) = &args.viz {
-        io::write_png(path, &io::flow_to_colour(&out.forward, None))
-            .map_err(anyhow::Error::from)?;
+        io::write_image(
+            path,
+            &io::flow_to_colour(&out.forward, None),
+            io::BitDepth::Eight,
+        )
+        .map_err(anyhow::Error::from)?;
     }
     if let Some(path) = &args.confidence {
         let mut img = Image::filled(a.width, a.height, [0.0, 0.0, 0.0, 1.0]);
         for (p, &c) in img.pixels.iter_mut().zip(&out.confidence_forward) {
             *p = [c, c, c, 1.0];
         }
-        io::write_png(path, &img).map_err(anyhow::Error::from)?;
+        io::write_image(path, &img, io::BitDepth::Eight).map_err(anyhow::Error::from)?;
     }
     if args.timing {
         for t in &out.timings {

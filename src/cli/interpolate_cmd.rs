@@ -22,7 +22,7 @@ pub struct InterpolateArgs {
         allow_hyphen_values = true
     )]
     pub ts: String,
-    /// Output PNG; `{t}` becomes each t (e.g. out_0.25.png); required with several t.
+    /// Output image (PNG, or JPEG / TIFF by the extension); `{t}` becomes each t (e.g. out_0.25.png); required with several t.
     #[arg(short, long, value_name = "OUT_{t}.png")]
     pub output: String,
     /// Also write the paper's Fig. 4 overlay: the views tinted R, G, B and averaged.
@@ -61,6 +61,8 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
             ts.len()
         )));
     }
+    let outputs: Vec<PathBuf> = ts.iter().map(|&t| output_path(&args.output, t)).collect();
+    super::check_image_outputs(outputs.iter().chain(&args.overlay).map(PathBuf::as_path))?;
     let options = args.pipeline.options()?;
     let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
@@ -71,12 +73,11 @@ pub fn run(global: &GlobalArgs, args: InterpolateArgs) -> CliResult {
         Some(_) => Some(overlay_fig4(&views)?),
         None => None,
     };
-    for (&t, view) in ts.iter().zip(&views) {
-        io::write_png_with_depth(output_path(&args.output, t), view, output_depth)
-            .map_err(anyhow::Error::from)?;
+    for (path, view) in outputs.iter().zip(&views) {
+        io::write_image(path, view, output_depth).map_err(anyhow::Error::from)?;
     }
     if let (Some(path), Some(img)) = (&args.overlay, &overlay) {
-        io::write_png_with_depth(path, img, output_depth).map_err(anyhow::Error::from)?;
+        io::write_image(path, img, output_depth).map_err(anyhow::Error::from)?;
     }
     if !global.quiet {
         eprintln!(

@@ -34,6 +34,17 @@ impl From<closeup::Error> for Failure {
 
 pub type CliResult = Result<(), Failure>;
 
+/// Rejects, before any work is done, image outputs whose extension names no format closeup
+/// writes (PNG, JPEG, TIFF): a usage error, and nothing is written.
+pub(crate) fn check_image_outputs<'a>(
+    paths: impl IntoIterator<Item = &'a std::path::Path>,
+) -> CliResult {
+    for path in paths {
+        closeup::io::OutputFormat::of_path(path).map_err(|e| Failure::Usage(e.to_string()))?;
+    }
+    Ok(())
+}
+
 #[derive(Parser)]
 #[command(
     name = "closeup",

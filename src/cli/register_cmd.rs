@@ -26,6 +26,7 @@ pub struct RegisterArgs {
 }
 
 pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
+    super::check_image_outputs([args.output.as_path()])?;
     let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let h = match &args.homography {
@@ -48,6 +49,6 @@ pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
     if let Some(path) = &args.homography_out {
         align::write_homography(path, &h)?;
     }
-    io::write_png_with_depth(&args.output, &out, output_depth).map_err(anyhow::Error::from)?;
+    io::write_image(&args.output, &out, output_depth).map_err(anyhow::Error::from)?;
     Ok(())
 }

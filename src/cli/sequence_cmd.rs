@@ -12,7 +12,7 @@ use super::{CliResult, Failure, GlobalArgs, PipelineArgs};
 
 #[derive(Args)]
 pub struct SequenceArgs {
-    /// A folder of numbered frames (PNG/JPEG) or a video file (read through ffmpeg).
+    /// A folder of numbered frames (PNG, JPEG or TIFF) or a video file (read through ffmpeg).
     input: PathBuf,
     /// A folder for numbered PNG frames, or a video file (by extension: .mp4, .mkv, …).
     #[arg(short, long)]

@@ -57,6 +57,13 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         }
         None => None,
     };
+    super::check_image_outputs(
+        std::iter::once(&args.output)
+            .chain(&args.simple)
+            .chain(&args.overlay)
+            .chain(&args.mask)
+            .map(PathBuf::as_path),
+    )?;
     let options = args.pipeline.options()?;
     let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     // The centre can only be checked against the image once its size is known; it is still a
@@ -79,11 +86,11 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         (args.overlay.as_ref(), &out.overlay),
     ] {
         if let Some(path) = path {
-            io::write_png_with_depth(path, image, output_depth).map_err(anyhow::Error::from)?;
+            io::write_image(path, image, output_depth).map_err(anyhow::Error::from)?;
         }
     }
     if let Some(p) = &args.mask {
-        io::write_mask_png(p, &out.mask).map_err(anyhow::Error::from)?;
+        io::write_mask(p, &out.mask).map_err(anyhow::Error::from)?;
     }
     if out.clamped {
         eprintln!(

@@ -1,9 +1,12 @@
-//! PNG/JPEG decoding into [`Image`], PNG encoding from it, and mask PNGs.
+//! PNG/JPEG/TIFF decoding into [`Image`], encoding from it (PNG, JPEG or TIFF by the output's
+//! extension), and masks.
 
 use std::io::Cursor;
 use std::path::Path;
 
+use image::codecs::jpeg::JpegEncoder;
 use image::codecs::png::PngEncoder;
+use image::codecs::tiff::TiffEncoder;
 use image::{DynamicImage, ExtendedColorType, ImageDecoder, ImageEncoder, ImageReader};
 
 use super::{write_bytes_atomic, IoError};
@@ -41,7 +44,8 @@ pub struct ImageInfo {
     pub grey: bool,
 }
 
-/// Reads a PNG or JPEG (format detected from the content, not the extension) into RGBA `f32`.
+/// Reads a PNG, JPEG or TIFF (format detected from the content, not the extension) into RGBA
+/// `f32`.
 ///
 /// 8-bit values become `v / 255`, 16-bit `v / 65535`; grey is replicated to RGB; alpha is 1 when
 /// the file has none. Zero-sized images are rejected.
@@ -244,20 +248,59 @@ fn check_len(path: &Path, width: u32, height: u32, len: usize) -> Result<(), IoE
     Ok(())
 }
 
-fn encode_png(
+/// The file format of an image output, chosen by the path's extension (case-insensitive).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OutputFormat {
+    /// `.png`, and paths without an extension: 8 or 16 bits, RGB or RGBA.
+    Png,
+    /// `.jpg` or `.jpeg`: 8-bit RGB at quality 95 (lossy; JPEG holds neither alpha nor 16 bits).
+    Jpeg,
+    /// `.tif` or `.tiff`: 8 or 16 bits, RGB or RGBA, uncompressed.
+    Tiff,
+}
+
+impl OutputFormat {
+    /// The format `path` asks for; an extension that names none of them is an error, so that
+    /// `-o out.bmp` does not silently write a PNG under that name.
+    pub fn of_path(path: impl AsRef<Path>) -> Result<Self, IoError> {
+        let path = path.as_ref();
+        let Some(ext) = path.extension() else {
+            return Ok(OutputFormat::Png);
+        };
+        match ext.to_string_lossy().to_ascii_lowercase().as_str() {
+            "png" => Ok(OutputFormat::Png),
+            "jpg" | "jpeg" => Ok(OutputFormat::Jpeg),
+            "tif" | "tiff" => Ok(OutputFormat::Tiff),
+            other => Err(IoError::UnknownFormat {
+                path: path.to_path_buf(),
+                ext: other.to_string(),
+            }),
+        }
+    }
+}
+
+fn encode(
     path: &Path,
+    format: OutputFormat,
     data: &[u8],
     width: u32,
     height: u32,
     colour: ExtendedColorType,
 ) -> Result<Vec<u8>, IoError> {
     let mut out = Vec::new();
-    PngEncoder::new(&mut out)
-        .write_image(data, width, height, colour)
-        .map_err(|e| IoError::Encode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+    let result = match format {
+        OutputFormat::Png => PngEncoder::new(&mut out).write_image(data, width, height, colour),
+        OutputFormat::Jpeg => {
+            JpegEncoder::new_with_quality(&mut out, 95).write_image(data, width, height, colour)
+        }
+        OutputFormat::Tiff => {
+            TiffEncoder::new(Cursor::new(&mut out)).write_image(data, width, height, colour)
+        }
+    };
+    result.map_err(|e| IoError::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     Ok(out)
 }
 
@@ -282,11 +325,40 @@ pub fn write_png_with_depth(
     image: &Image,
     depth: BitDepth,
 ) -> Result<(), IoError> {
+    write_image_as(path.as_ref(), image, depth, OutputFormat::Png)
+}
+
+/// Writes `image` in the format its extension names ([`OutputFormat::of_path`]), atomically:
+/// PNG and TIFF at `depth` ([`BitDepth::Float32`] as 16-bit), RGB when every alpha is opaque
+/// and RGBA otherwise; JPEG 8-bit RGB, an error for an image with transparency.
+pub fn write_image(path: impl AsRef<Path>, image: &Image, depth: BitDepth) -> Result<(), IoError> {
     let path = path.as_ref();
+    write_image_as(path, image, depth, OutputFormat::of_path(path)?)
+}
+
+fn write_image_as(
+    path: &Path,
+    image: &Image,
+    depth: BitDepth,
+    format: OutputFormat,
+) -> Result<(), IoError> {
     check_len(path, image.width, image.height, image.pixels.len())?;
+    let depth = if format == OutputFormat::Jpeg {
+        BitDepth::Eight
+    } else {
+        depth
+    };
     let bytes = match depth {
         BitDepth::Eight => {
             let opaque = image.pixels.iter().all(|p| quantise8(p[3]) == u8::MAX);
+            if !opaque && format == OutputFormat::Jpeg {
+                return Err(IoError::Encode {
+                    path: path.to_path_buf(),
+                    message: "JPEG has no alpha channel and this image has transparent pixels; \
+                              write .png or .tif"
+                        .into(),
+                });
+            }
             let channels = if opaque { 3 } else { 4 };
             let data: Vec<u8> = image
                 .pixels
@@ -298,12 +370,12 @@ pub fn write_png_with_depth(
             } else {
                 ExtendedColorType::Rgba8
             };
-            encode_png(path, &data, image.width, image.height, colour)?
+            encode(path, format, &data, image.width, image.height, colour)?
         }
         BitDepth::Sixteen | BitDepth::Float32 => {
             let opaque = image.pixels.iter().all(|p| quantise16(p[3]) == u16::MAX);
             let channels = if opaque { 3 } else { 4 };
-            // PngEncoder takes 16-bit samples in native byte order and swaps them itself.
+            // The PNG and TIFF encoders take 16-bit samples in native byte order.
             let data: Vec<u8> = image
                 .pixels
                 .iter()
@@ -315,7 +387,7 @@ pub fn write_png_with_depth(
             } else {
                 ExtendedColorType::Rgba16
             };
-            encode_png(path, &data, image.width, image.height, colour)?
+            encode(path, format, &data, image.width, image.height, colour)?
         }
     };
     write_bytes_atomic(path, &bytes)
@@ -323,14 +395,30 @@ pub fn write_png_with_depth(
 
 /// Writes a mask as an 8-bit greyscale PNG, atomically: `true` is 255 (white), `false` is 0.
 pub fn write_mask_png(path: impl AsRef<Path>, mask: &Mask) -> Result<(), IoError> {
+    write_mask_as(path.as_ref(), mask, OutputFormat::Png)
+}
+
+/// [`write_mask_png`] in the format the extension names ([`OutputFormat::of_path`]).
+pub fn write_mask(path: impl AsRef<Path>, mask: &Mask) -> Result<(), IoError> {
     let path = path.as_ref();
+    write_mask_as(path, mask, OutputFormat::of_path(path)?)
+}
+
+fn write_mask_as(path: &Path, mask: &Mask, format: OutputFormat) -> Result<(), IoError> {
     check_len(path, mask.width, mask.height, mask.values.len())?;
     let data: Vec<u8> = mask
         .values
         .iter()
         .map(|&b| if b { 255 } else { 0 })
         .collect();
-    let bytes = encode_png(path, &data, mask.width, mask.height, ExtendedColorType::L8)?;
+    let bytes = encode(
+        path,
+        format,
+        &data,
+        mask.width,
+        mask.height,
+        ExtendedColorType::L8,
+    )?;
     write_bytes_atomic(path, &bytes)
 }
 
@@ -551,5 +639,94 @@ mod tests {
         write_mask_png(&p, &mask).unwrap();
         assert_eq!(image::open(&p).unwrap().color(), image::ColorType::L8);
         assert_eq!(read_mask_png(&p).unwrap(), mask);
+    }
+
+    #[test]
+    fn output_format_follows_the_extension() {
+        for (name, format) in [
+            ("a.png", OutputFormat::Png),
+            ("a.PNG", OutputFormat::Png),
+            ("a", OutputFormat::Png),
+            ("a.jpg", OutputFormat::Jpeg),
+            ("a.JPEG", OutputFormat::Jpeg),
+            ("a.tif", OutputFormat::Tiff),
+            ("dir.v2/a.tiff", OutputFormat::Tiff),
+        ] {
+            assert_eq!(OutputFormat::of_path(name).unwrap(), format, "{name}");
+        }
+        let e = OutputFormat::of_path("out.bmp").unwrap_err();
+        assert!(matches!(e, IoError::UnknownFormat { .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "'out.bmp': cannot write '.bmp' images: use .png, .jpg or .tif"
+        );
+    }
+
+    #[test]
+    fn tiff_roundtrips_exactly_at_8_and_16_bits() {
+        let dir = TempDir::new("tiff");
+        for (depth, alpha) in [
+            (BitDepth::Eight, false),
+            (BitDepth::Eight, true),
+            (BitDepth::Sixteen, false),
+            (BitDepth::Sixteen, true),
+        ] {
+            let img = gradient(11, 6, alpha);
+            let p = dir.join(&format!("a_{depth:?}_{alpha}.tif"));
+            write_image(&p, &img, depth).unwrap();
+            assert_eq!(
+                &std::fs::read(&p).unwrap()[..2],
+                b"II",
+                "little-endian TIFF"
+            );
+            let (back, info) = read_image_with_info(&p).unwrap();
+            assert_eq!((info.bit_depth, info.has_alpha), (depth, alpha));
+            for (a, b) in img.pixels.iter().zip(&back.pixels) {
+                for c in 0..4 {
+                    let expected = match depth {
+                        BitDepth::Eight => quantise8(a[c]) as f32 / 255.0,
+                        _ => quantise16(a[c]) as f32 / 65535.0,
+                    };
+                    assert_eq!(b[c], expected);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn jpeg_output_is_jpeg_and_refuses_transparency() {
+        let dir = TempDir::new("jpeg");
+        let img = gradient(32, 16, false);
+        let p = dir.join("a.jpg");
+        write_image(&p, &img, BitDepth::Sixteen).unwrap();
+        assert_eq!(&std::fs::read(&p).unwrap()[..2], &[0xFF, 0xD8]);
+        let (back, info) = read_image_with_info(&p).unwrap();
+        assert_eq!(info.bit_depth, BitDepth::Eight);
+        let worst = img
+            .pixels
+            .iter()
+            .zip(&back.pixels)
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f32, f32::max);
+        assert!(worst < 0.05, "quality 95 JPEG off by {worst}");
+        let e = write_image(dir.join("b.jpg"), &gradient(8, 8, true), BitDepth::Eight).unwrap_err();
+        assert!(matches!(e, IoError::Encode { .. }), "{e}");
+        assert!(!dir.join("b.jpg").exists());
+    }
+
+    #[test]
+    fn masks_follow_the_extension_too() {
+        let dir = TempDir::new("mask_tiff");
+        let mask = Mask {
+            width: 4,
+            height: 3,
+            values: (0..12).map(|i| i % 5 == 0).collect(),
+        };
+        let p = dir.join("m.tif");
+        write_mask(&p, &mask).unwrap();
+        assert_eq!(&std::fs::read(&p).unwrap()[..2], b"II");
+        assert_eq!(read_mask_png(&p).unwrap(), mask);
+        assert!(write_mask(dir.join("m.gif"), &mask).is_err());
+        assert!(!dir.join("m.gif").exists());
     }
 }

@@ -1,5 +1,5 @@
-//! Reading and writing the files the pipeline consumes and produces: images (PNG/JPEG in, PNG
-//! out), occlusion masks, Middlebury `.flo` flow fields, the flow colour visualisation, and the
+//! Reading and writing the files the pipeline consumes and produces: images (PNG, JPEG or TIFF
+//! in and out), occlusion masks, Middlebury `.flo` flow fields, the flow colour visualisation, and the
 //! small argument parsers the CLI shares.
 //!
 //! Every error is an [`IoError`] whose `Display` is a single line naming the file and the problem,
@@ -22,7 +22,8 @@ pub use flo::{
 pub use flow_colour::{flow_colour_wheel, flow_to_colour};
 pub use image_file::{
     quantise16, quantise8, read_bit_depth, read_image, read_image_with_info, read_mask_png,
-    write_mask_png, write_png, write_png16, write_png_with_depth, BitDepth, ImageInfo,
+    write_image, write_mask, write_mask_png, write_png, write_png16, write_png_with_depth,
+    BitDepth, ImageInfo, OutputFormat,
 };
 pub use parse::{parse_point, parse_size};
 
@@ -54,6 +55,9 @@ pub enum IoError {
     /// The image could not be encoded (e.g. its pixel count does not match its size).
     #[error("'{}': cannot encode image: {message}", path.display())]
     Encode { path: PathBuf, message: String },
+    /// An output's extension names no image format closeup writes.
+    #[error("'{}': cannot write '.{ext}' images: use .png, .jpg or .tif", path.display())]
+    UnknownFormat { path: PathBuf, ext: String },
     /// The `.flo` file is malformed; `error` says how.
     #[error("'{}': {error}", path.display())]
     Flo { path: PathBuf, error: FloError },
@@ -69,6 +73,7 @@ impl IoError {
             | IoError::Decode { path, .. }
             | IoError::InvalidImage { path, .. }
             | IoError::Encode { path, .. }
+            | IoError::UnknownFormat { path, .. }
             | IoError::Flo { path, .. } => path,
         }
     }

@@ -128,7 +128,12 @@ pub fn numbered_frames(dir: &Path) -> Result<Vec<PathBuf>> {
             .extension()
             .and_then(|e| e.to_str())
             .map(|e| e.to_ascii_lowercase());
-        if name.starts_with('.') || !matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg")) {
+        if name.starts_with('.')
+            || !matches!(
+                ext.as_deref(),
+                Some("png" | "jpg" | "jpeg" | "tif" | "tiff")
+            )
+        {
             continue;
         }
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
@@ -159,7 +164,7 @@ pub fn numbered_frames(dir: &Path) -> Result<Vec<PathBuf>> {
     }
     if frames.is_empty() {
         return Err(Error::Invalid(format!(
-            "'{}': no numbered PNG or JPEG frames",
+            "'{}': no numbered PNG, JPEG or TIFF frames",
             dir.display()
         )));
     }
