@@ -1,6 +1,7 @@
 // Second splat pass: every splat whose key passes the depth test against the pixel's winner adds
-// colour·weight, confidence·weight and weight into its image's fixed-point accumulators with
-// integer atomics, so the sums (and the output) do not depend on the order of the threads.
+// colour·weight (or, resampling, where the pixel maps back to in its source ·weight),
+// confidence·weight and weight into its image's fixed-point accumulators with integer atomics,
+// so the sums (and the output) do not depend on the order of the threads.
 // In target mode (close-up) each source pixel is splatted as sub-samples spread over its
 // magnified footprint, each with the source colour sampled bilinearly at its offset, so a
 // magnified surface is resampled instead of breaking into isolated dots.
@@ -14,8 +15,8 @@
 @group(0) @binding(4) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(5) var<storage, read> keys: array<u32>;
 @group(0) @binding(6) var<storage, read> depth: array<u32>;
-// Per target pixel: A's r, g, b, a sums; B's; (A's confidence, A's weight, B's confidence,
-// B's weight). Three buffers of 16 bytes a pixel rather than one of 48, so that no binding
+// Per target pixel: A's r, g, b, a sums (resampling: displacement x, y and their weight, see
+// displacement_q); B's; (A's confidence, A's weight, B's confidence, B's weight). Three buffers of 16 bytes a pixel rather than one of 48, so that no binding
 // outgrows the storage binding limit up to 3840×2160 on lavapipe (128 MiB).
 @group(0) @binding(7) var<storage, read_write> accum_colour_a: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> accum_colour_b: array<atomic<u32>>;
@@ -32,7 +33,17 @@ fn add_colour(image: u32, c: u32, value: u32) {
     }
 }
 
-fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
+// Resample mode: where each tap's target pixel centre `jc` maps back to in the source image,
+// relative to `jc` — the splat's source point `src` plus the tap's offset from the landing
+// point `pos`, shrunk by the splat's magnification `m` — in 1/DISP_STEPS px, biased to be
+// non-negative. Out-of-range values are clamped (a splat on the canvas is never that far).
+fn displacement_q(src: vec2<f32>, pos: vec2<f32>, jc: vec2<f32>, m: f32) -> vec2<u32> {
+    let range = displacement_range(params.width, params.height);
+    let d = clamp(src + (jc - pos) / m - jc, vec2<f32>(-range), vec2<f32>(range));
+    return vec2<u32>(round((d + vec2<f32>(range)) * DISP_STEPS));
+}
+
+fn accumulate(pos: vec2<f32>, src: vec2<f32>, m: f32, colour_in: vec4<f32>, key: u32, image: u32) {
     let w = params.width;
     let h = params.height;
     if !on_canvas(pos, w, h) {
@@ -52,12 +63,23 @@ fn accumulate(pos: vec2<f32>, colour_in: vec4<f32>, key: u32, image: u32) {
         }
         let base = u32(j) * 4u;
         let s = wt * ACCUM_SCALE;
-        add_colour(image, base + 0u, u32(round(colour.x * s)));
-        add_colour(image, base + 1u, u32(round(colour.y * s)));
-        add_colour(image, base + 2u, u32(round(colour.z * s)));
-        // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
-        if params.opaque == 0u {
-            add_colour(image, base + 3u, u32(round(colour.w * s)));
+        if params.resample != 0u {
+            // (Σ s'·dx, Σ s'·dy, Σ s') with a coarser weight s' so that the sums stay in u32
+            // (see DISP_WEIGHT_SCALE); every tap that passes counts at least 1.
+            let jc = vec2<f32>(f32(fp.x0 + i32(k & 1u)), f32(fp.y0 + i32(k >> 1u))) + vec2<f32>(0.5);
+            let q = displacement_q(src, pos, jc, m);
+            let sd = max(u32(round(wt * DISP_WEIGHT_SCALE)), 1u);
+            add_colour(image, base + 0u, sd * q.x);
+            add_colour(image, base + 1u, sd * q.y);
+            add_colour(image, base + 2u, sd);
+        } else {
+            add_colour(image, base + 0u, u32(round(colour.x * s)));
+            add_colour(image, base + 1u, u32(round(colour.y * s)));
+            add_colour(image, base + 2u, u32(round(colour.z * s)));
+            // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
+            if params.opaque == 0u {
+                add_colour(image, base + 3u, u32(round(colour.w * s)));
+            }
         }
         let wbase = base + image * 2u;
         if params.fusion_confidence > 0.0 {
@@ -122,24 +144,30 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let dst = select(targets_b[i], targets_a[i], id.z == 0u);
         let m = dst.z;
         let sub = sub_samples(m);
+        let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
         if sub == 1u {
-            accumulate(dst.xy, colour, key, id.z);
+            accumulate(dst.xy, p, m, colour, key, id.z);
             return;
         }
-        let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
         for (var v = 0u; v < sub; v++) {
             for (var u = 0u; u < sub; u++) {
                 let d = sub_offset(u, v, sub);
-                accumulate(dst.xy + m * d, sample_source(id.z, p + d), key, id.z);
+                // Resampling samples the source itself later: no colour needed here.
+                var c = colour;
+                if params.resample == 0u {
+                    c = sample_source(id.z, p + d);
+                }
+                accumulate(dst.xy + m * d, p + d, m, c, key, id.z);
             }
         }
         return;
     }
-    var pos = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    var pos = p;
     if id.z == 0u {
         pos += params.scale_a * flow_ab[i];
     } else {
         pos += params.scale_b * flow_ba[i];
     }
-    accumulate(pos, colour, key, id.z);
+    accumulate(pos, p, 1.0, colour, key, id.z);
 }

@@ -163,8 +163,11 @@ pub struct ViewPassParams {
     /// How much the flow's confidence scales an image's fusion weight (0: not at all; the
     /// confidence accumulator is then skipped).
     pub fusion_confidence: f32,
+    /// 0: accumulate colour; 1: accumulate the map back to the source and sample it bicubic.
+    pub resample: u32,
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 64);
+const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 80);
 
 /// Keep in sync with `HoleLevelParams` in shaders/shared/hole_params.wgsl.
 #[repr(C)]

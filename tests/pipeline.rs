@@ -67,3 +67,43 @@ fn interpolates_many_views_of_frames_beyond_two_megapixels() {
         assert!(p >= 35.0, "{w}x{h} view at t = {t}: {p:.2} dB");
     }
 }
+
+/// The bundled real frames 050 and 052, cropped to 640×360 around the bunny, interpolated at
+/// t = 0.5 and scored against 051: the bicubic resampling keeps detail that the splats' tent
+/// average blurs (at full size 37.81 against 37.41 dB, and more at smaller sizes, where the
+/// same detail spans fewer pixels).
+#[test]
+fn cubic_resampling_beats_the_splat_average_on_real_frames() {
+    use closeup::views::Resampling;
+    let read = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/bbb")
+            .join(name);
+        let full = closeup::io::read_image(path).unwrap();
+        let (w, h) = (640, 360);
+        let mut crop = closeup::Image::filled(w, h, [0.0; 4]);
+        for y in 0..h {
+            for x in 0..w {
+                crop.set(x, y, full.get(x + 320, y + 180));
+            }
+        }
+        crop
+    };
+    let (a, truth, b) = (
+        read("frame_050.png"),
+        read("frame_051.png"),
+        read("frame_052.png"),
+    );
+    let r = common::renderer();
+    let score = |resampling| {
+        let mut options = PipelineOptions::for_video();
+        options.views.resampling = resampling;
+        let (views, _) = r.interpolate_resident(&a, &b, &[0.5], &options).unwrap();
+        closeup::eval::psnr(&views[0], &truth, None)
+    };
+    let (cubic, splat) = (score(Resampling::Cubic), score(Resampling::Splat));
+    assert!(
+        cubic >= splat + 0.2,
+        "cubic {cubic:.2} dB against splat {splat:.2} dB"
+    );
+}

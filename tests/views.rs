@@ -7,7 +7,7 @@ mod common;
 use closeup::eval::psnr;
 use closeup::scene::{render_scene, RenderedScene};
 use closeup::views::reference::cpu_view;
-use closeup::views::{overlay_fig4, ViewParams};
+use closeup::views::{overlay_fig4, Resampling, ViewParams};
 use closeup::{FlowField, Image, Mask};
 
 fn mean_inner_psnr(scene: &RenderedScene, views: &[Image]) -> f64 {
@@ -92,10 +92,17 @@ fn gpu_matches_reference() {
         .map(|i| 0.2 + 0.8 * ((i * 53 % 97) as f32 / 96.0))
         .collect();
     let ts = [0.0, 0.3, 0.5, 0.8, 1.0, -0.4, 1.3];
-    // The default leaves confidence out of the fusion weights; 1 puts it fully in.
-    for fusion_confidence in [0.0, 1.0] {
+    // The default leaves confidence out of the fusion weights; 1 puts it fully in. Both ways
+    // of resampling.
+    for (fusion_confidence, resampling) in [
+        (0.0, Resampling::Cubic),
+        (1.0, Resampling::Cubic),
+        (0.0, Resampling::Splat),
+        (1.0, Resampling::Splat),
+    ] {
         let params = ViewParams {
             fusion_confidence,
+            resampling,
             ..ViewParams::default()
         };
         let gpu = common::renderer()
@@ -115,7 +122,8 @@ fn gpu_matches_reference() {
             let d = max_diff(g, &cpu);
             assert!(
                 d <= 1.0 / 255.0,
-                "fusion confidence {fusion_confidence}, t = {t}: GPU and reference differ by {d}"
+                "{resampling:?}, fusion confidence {fusion_confidence}, t = {t}: GPU and \
+                 reference differ by {d}"
             );
         }
     }
@@ -248,8 +256,22 @@ fn interpolate_rejects_bad_input() {
         b.to_str().unwrap(),
         small.to_str().unwrap(),
     );
-    let cases: [(&[&str], i32); 5] = [
+    let cases: [(&[&str], i32); 6] = [
         (&["interpolate", a, b, "-t", "0.5,x", "-o", &out], 2),
+        (
+            &[
+                "interpolate",
+                a,
+                b,
+                "-t",
+                "0.5",
+                "-o",
+                &out,
+                "--resample",
+                "nearest",
+            ],
+            2,
+        ),
         (&["interpolate", a, b, "-t", "1.6", "-o", &out], 2),
         (&["interpolate", a, b, "-t", "-0.75", "-o", &out], 2),
         (&["interpolate", a, b, "-t", "0.25,0.5", "-o", &fixed], 2),

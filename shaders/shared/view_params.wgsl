@@ -24,11 +24,35 @@ struct ViewPassParams {
     // How much the flow's confidence scales an image's fusion weight (0: not at all; the
     // confidence accumulator is then skipped).
     fusion_confidence: f32,
+    // 0: the accumulators sum colour (each image's colour is the splats' weighted mean); 1: they
+    // sum where each target pixel maps back to in the source, and fusion samples the source
+    // there with a bicubic kernel (shaders/fuse_views.wgsl).
+    resample: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // Fixed-point scale of the colour·weight accumulators: 2^14 leaves room for 2^18 full-weight
 // splats of one image on one pixel before a u32 overflows.
 const ACCUM_SCALE: f32 = 16384.0;
+// Resample mode: displacements in 1/DISP_STEPS px, weighted by round(wt · DISP_WEIGHT_SCALE), so
+// that a target pixel's sums fit u32 while its weight sum stays below displacement_overflow.
+const DISP_STEPS: f32 = 32.0;
+const DISP_WEIGHT_SCALE: f32 = 64.0;
+
+// Largest displacement the resample accumulators hold: a splat on the canvas maps back within
+// the image's larger side (and the footprint) of its target pixel; the margin covers a
+// close-up's minified splats.
+fn displacement_range(w: u32, h: u32) -> f32 {
+    return f32(max(w, h)) + 16.0;
+}
+
+// Whether a target pixel's displacement sums may have wrapped: each tap adds at most
+// s' · 2 · range · DISP_STEPS, so the sums are exact while Σ s' stays below this.
+fn displacement_overflow(w: u32, h: u32) -> f32 {
+    return 4294967295.0 / (2.0 * displacement_range(w, h) * DISP_STEPS + 1.0);
+}
 // Depth key: bit 31 = visible in the other image, bits 8..30 = parallax in 1/64 px,
 // bits 0..7 = 1 + confidence * 254 (so a written key is never 0, the empty value).
 const KEY_VISIBLE: u32 = 0x80000000u;

@@ -170,6 +170,11 @@ pub struct PipelineArgs {
     /// rotation), or a homography file (3×3 row-major, x_A ~ H·x_B).
     #[arg(long, default_value = "off", value_name = "off|auto|FILE")]
     pub register: String,
+    /// How views and close-ups resample the images: `cubic` samples each image once, bicubic,
+    /// where the splats map a pixel back to (sharper); `splat` averages the splats' colours over
+    /// their bilinear footprints (the paper's splat).
+    #[arg(long, default_value = "cubic", value_name = "cubic|splat")]
+    pub resample: String,
     #[command(flatten)]
     pub flow: flow_cmd::FlowParamArgs,
 }
@@ -200,15 +205,21 @@ impl PipelineArgs {
                 )));
             }
         }
+        let resampling = self
+            .resample
+            .parse()
+            .map_err(|e: String| Failure::Usage(format!("--resample: {e}")))?;
         let flow = self.flow.params();
         flow.validate().map_err(|e| Failure::Usage(e.to_string()))?;
-        Ok(closeup::pipeline::PipelineOptions {
+        let mut options = closeup::pipeline::PipelineOptions {
             flow,
             colour,
             colour_target,
             colour_refine,
             register,
             ..Default::default()
-        })
+        };
+        options.views.resampling = resampling;
+        Ok(options)
     }
 }

@@ -85,6 +85,10 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("splat_keys", include_str!("../../shaders/splat_keys.wgsl")),
     (
+        "splat_key_range",
+        include_str!("../../shaders/splat_key_range.wgsl"),
+    ),
+    (
         "splat_depth",
         include_str!("../../shaders/splat_depth.wgsl"),
     ),

@@ -4,8 +4,10 @@
 //! Per image pair, one pass gives every source pixel of A and B a depth key (visible in the
 //! other image, parallax, confidence). Per t: A's pixels splat to `p + t·F_AB(p)` and B's to
 //! `p + (1 − t)·F_BA(p)`; a depth pass resolves one shared z-buffer with `atomicMax`, an
-//! accumulation pass sums colour·weight of the splats near the winning surface in fixed point
-//! with `atomicAdd`, fusion blends A and B by `(1 − t)`, `t` and coverage² (confidence too where
+//! accumulation pass sums, over the splats near the winning surface, in fixed point with
+//! `atomicAdd`, either colour·weight ([`Resampling::Splat`]) or where the target pixel maps back
+//! to in the source ·weight ([`Resampling::Cubic`], the default: fusion then samples each image
+//! there, bicubic), fusion blends A and B by `(1 − t)`, `t` and coverage² (confidence too where
 //! [`ViewParams::fusion_confidence`] asks for it), and a background-biased push-pull pyramid
 //! fills the disocclusions. Integer atomics only, so the output is bit-identical run to run.
 //!
@@ -57,6 +59,39 @@ pub struct ViewParams {
     /// [0, 1]: the factor is `1 − c + c · confidence`. Confidence still ranks splats in the
     /// depth test whatever this is.
     pub fusion_confidence: f32,
+    /// How each image's colour at a target pixel is formed from its splats, in the views and
+    /// the close-up alike (so that a close-up at zoom 1 is the view at t).
+    pub resampling: Resampling,
+}
+
+/// How the splats of one image become its colour at a target pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Resampling {
+    /// The splats' colours averaged over their bilinear footprints (the paper's splat): each
+    /// output pixel is a tent-weighted mean of source pixels, which blurs detail at half-pixel
+    /// offsets as a bilinear sample does.
+    Splat,
+    /// The splats carry where the target pixel maps back to in the source (their own scaled
+    /// flow, averaged with the same weights and the same depth test), and the source is then
+    /// sampled once there with a bicubic (Catmull-Rom) kernel: the same geometry, sharper.
+    /// Near a depth edge, where the kernel would reach into another surface, the sample is
+    /// bilinear over the winning surface's texels only. Measured (README, Scores): real video
+    /// +0.7 dB at 1280×720 and +2.4 dB at 448×256 on the 14 Big Buck Bunny triplets, synthetic
+    /// views −0.3 to +1.7 dB, close-ups −0.5 to +0.1 dB; about a quarter more GPU time.
+    Cubic,
+}
+
+impl std::str::FromStr for Resampling {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "cubic" => Ok(Self::Cubic),
+            "splat" => Ok(Self::Splat),
+            _ => Err(format!(
+                "'{s}' is not a resampling (expected cubic or splat)"
+            )),
+        }
+    }
 }
 
 /// `tolerance_px` and `visibility_px` were 1 px. At 2 px (measured over the six scenes at 640×480
@@ -85,6 +120,7 @@ impl Default for ViewParams {
             visibility_rel: 0.05,
             background_sigma: 1.0,
             fusion_confidence: 0.0,
+            resampling: Resampling::Cubic,
         }
     }
 }
@@ -133,6 +169,7 @@ impl ViewParams {
             vis_abs: self.visibility_px,
             vis_rel: self.visibility_rel,
             fusion_confidence: self.fusion_confidence,
+            resample: (self.resampling == Resampling::Cubic) as u32,
             ..Default::default()
         }
     }
@@ -191,9 +228,14 @@ pub fn both_opaque(a: &Image, b: &Image) -> bool {
 /// Scratch of one size, reused across calls (every view starts by clearing what it reads).
 struct ViewResources {
     keys: wgpu::Buffer,
+    /// Per source pixel of A then B, the packed parallax range of its 4 × 4 block (cubic
+    /// resampling; shaders/splat_key_range.wgsl), and the rows pass's output.
+    key_ranges: wgpu::Buffer,
+    key_ranges_rows: wgpu::Buffer,
     depth: wgpu::Buffer,
-    /// Fixed-point sums per target pixel, four u32s each: A's r, g, b, a; B's; (A's
-    /// confidence, A's weight, B's confidence, B's weight).
+    /// Fixed-point sums per target pixel, four u32s each: A's r, g, b, a (resampling: its
+    /// displacement x, y and their weight); B's; (A's confidence, A's weight, B's confidence,
+    /// B's weight).
     accum_colour_a: wgpu::Buffer,
     accum_colour_b: wgpu::Buffer,
     accum_weights: wgpu::Buffer,
@@ -229,6 +271,8 @@ const POOL_SIZE: usize = 3;
 /// The pipelines of the view passes, created once per renderer, and a pool of per-size scratch.
 pub struct ViewPasses {
     keys: wgpu::ComputePipeline,
+    key_range_rows: wgpu::ComputePipeline,
+    key_range_columns: wgpu::ComputePipeline,
     depth: wgpu::ComputePipeline,
     accumulate: wgpu::ComputePipeline,
     fuse: wgpu::ComputePipeline,
@@ -246,6 +290,8 @@ impl PassSet for ViewPasses {
     fn create(gpu: &Gpu) -> std::result::Result<Self, GpuError> {
         Ok(Self {
             keys: gpu.compute_pipeline("splat_keys", "main")?,
+            key_range_rows: gpu.compute_pipeline("splat_key_range", "rows")?,
+            key_range_columns: gpu.compute_pipeline("splat_key_range", "columns")?,
             depth: gpu.compute_pipeline("splat_depth", "main")?,
             accumulate: gpu.compute_pipeline("splat_accumulate", "main")?,
             fuse: gpu.compute_pipeline("fuse_views", "main")?,
@@ -314,6 +360,8 @@ impl ViewPasses {
         let diff = self.pyramid(gpu, "colour transfer", &sizes, sigma);
         let r = Arc::new(ViewResources {
             keys: gpu.storage_buffer("views keys", n * 2 * 4),
+            key_ranges: gpu.storage_buffer("views key ranges", n * 2 * 4),
+            key_ranges_rows: gpu.storage_buffer("views key ranges rows", n * 2 * 4),
             depth: gpu.storage_buffer("views depth", n * 4),
             accum_colour_a: gpu.storage_buffer("views accum colour A", n * 16),
             accum_colour_b: gpu.storage_buffer("views accum colour B", n * 16),
@@ -571,6 +619,18 @@ impl ViewPasses {
             pass.set_pipeline(&self.keys);
             pass.set_bind_group(0, &keys_bind, &[]);
             pass.dispatch_workgroups(gx, gy, 2);
+            if params.resampling == Resampling::Cubic {
+                for (pipeline, src, dst) in [
+                    (&self.key_range_rows, &r.keys, &r.key_ranges_rows),
+                    (&self.key_range_columns, &r.key_ranges_rows, &r.key_ranges),
+                ] {
+                    let bind =
+                        gpu.bind_buffers("splat_key_range", pipeline, &[&pair_params, src, dst]);
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(gx, gy, 2);
+                }
+            }
         }
         Ok(r)
     }
@@ -642,6 +702,10 @@ impl ViewPasses {
                 &r.diff.colour[0],
                 &r.diff.aux[0],
                 &r.transfer,
+                inputs.image_a,
+                inputs.image_b,
+                &r.keys,
+                &r.key_ranges,
             ],
         );
         let transfer_bind = gpu.bind_buffers(

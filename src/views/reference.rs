@@ -165,6 +165,144 @@ fn splat_positions(
     Some(out)
 }
 
+/// Resample mode's fixed point (shaders/shared/view_params.wgsl).
+const DISP_STEPS: f32 = 32.0;
+const DISP_WEIGHT_SCALE: f32 = 64.0;
+
+fn displacement_range(w: u32, h: u32) -> f32 {
+    w.max(h) as f32 + 16.0
+}
+
+fn displacement_overflow(w: u32, h: u32) -> f32 {
+    4_294_967_295.0 / (2.0 * displacement_range(w, h) * DISP_STEPS + 1.0)
+}
+
+/// `displacement_q` of shaders/splat_accumulate.wgsl for a view's splat (magnification 1).
+fn displacement_q(src: [f32; 2], pos: [f32; 2], jc: [f32; 2], w: u32, h: u32) -> [u32; 2] {
+    let range = displacement_range(w, h);
+    [0, 1].map(|c| {
+        let d = (src[c] + (jc[c] - pos[c]) - jc[c]).clamp(-range, range);
+        ((d + range) * DISP_STEPS).round_ties_even() as u32
+    })
+}
+
+fn texel(image: &Image, x: i32, y: i32) -> [f32; 4] {
+    let x = x.clamp(0, image.width as i32 - 1) as usize;
+    let y = y.clamp(0, image.height as i32 - 1) as usize;
+    image.pixels[y * image.width as usize + x]
+}
+
+fn cubic_weights(a: f32) -> [f32; 4] {
+    let (a2, a3) = (a * a, a * a * a);
+    [
+        0.5 * (-a3 + 2.0 * a2 - a),
+        0.5 * (3.0 * a3 - 5.0 * a2 + 2.0),
+        0.5 * (-3.0 * a3 + 4.0 * a2 + a),
+        0.5 * (a3 - a2),
+    ]
+}
+
+/// Per source pixel of one image, the packed parallax range of its 4 × 4 block
+/// (shaders/splat_key_range.wgsl: rows, then columns).
+fn key_ranges(keys: &[u32], w: u32, h: u32) -> Vec<u32> {
+    let (wi, hi) = (w as i32, h as i32);
+    let at = |v: &[u32], x: i32, y: i32| v[(y.clamp(0, hi - 1) * wi + x.clamp(0, wi - 1)) as usize];
+    let pack = |lo: u32, hi: u32| (lo.min(0xffff) << 16) | hi.min(0xffff);
+    let mut rows = vec![0u32; keys.len()];
+    for y in 0..hi {
+        for x in 0..wi {
+            let q = (-1..3).map(|c| key_parallax_q(at(keys, x + c, y)));
+            let (lo, hi) = q.fold((u32::MAX, 0), |(l, h), q| (l.min(q), h.max(q)));
+            rows[(y * wi + x) as usize] = pack(lo >> 2, (hi + 3) >> 2);
+        }
+    }
+    let mut out = vec![0u32; keys.len()];
+    for y in 0..hi {
+        for x in 0..wi {
+            let (mut lo, mut hi) = (0xffff, 0);
+            for r in -1..3 {
+                let packed = at(&rows, x, y + r);
+                lo = lo.min(packed >> 16);
+                hi = hi.max(packed & 0xffff);
+            }
+            out[(y * wi + x) as usize] = pack(lo, hi);
+        }
+    }
+    out
+}
+
+/// `sample_source` of shaders/fuse_views.wgsl: bicubic where the 4 × 4 texels lie on the
+/// winning surface (by the block's parallax range), else bilinear over those of its 2 × 2 that
+/// do (plain bilinear if none).
+fn sample_source(
+    image: &Image,
+    keys: &[u32],
+    ranges: &[u32],
+    pos: [f32; 2],
+    winner: u32,
+    p: &ViewPassParams,
+) -> [f32; 4] {
+    let (fx, fy) = (pos[0] - 0.5, pos[1] - 0.5);
+    let (bx, by) = (fx.floor(), fy.floor());
+    let (ax, ay) = (fx - bx, fy - by);
+    let (x, y) = (bx as i32, by as i32);
+    let wq = key_parallax_q(winner) as f32;
+    let tol = p.tol_abs.max(p.tol_rel * wq / PARALLAX_STEPS) * PARALLAX_STEPS;
+    let on_surface = |x: i32, y: i32| {
+        let cx = x.clamp(0, image.width as i32 - 1) as usize;
+        let cy = y.clamp(0, image.height as i32 - 1) as usize;
+        let key = keys[cy * image.width as usize + cx];
+        (key_parallax_q(key) as f32 - wq).abs() <= tol
+    };
+    let uniform_block = winner == 0 || {
+        let (cx, cy) = (
+            x.clamp(0, image.width as i32 - 1) as usize,
+            y.clamp(0, image.height as i32 - 1) as usize,
+        );
+        let range = ranges[cy * image.width as usize + cx];
+        let (lo, hi_q) = ((range >> 16) as f32 * 4.0, range & 0xffff);
+        let hi = hi_q as f32 * 4.0;
+        hi_q < 0xffff && hi - wq <= tol && wq - lo <= tol
+    };
+    if uniform_block {
+        let (wx, wy) = (cubic_weights(ax), cubic_weights(ay));
+        let mut sum = [0.0f32; 4];
+        for (r, wyr) in wy.iter().enumerate() {
+            let yr = y - 1 + r as i32;
+            let t = [0, 1, 2, 3].map(|c| texel(image, x - 1 + c, yr));
+            for ch in 0..4 {
+                let row = wx[0] * t[0][ch] + wx[1] * t[1][ch] + wx[2] * t[2][ch] + wx[3] * t[3][ch];
+                sum[ch] += wyr * row;
+            }
+        }
+        return sum.map(|v| v.clamp(0.0, 1.0));
+    }
+    let mut sum = [0.0f32; 4];
+    let mut total = 0.0f32;
+    let mut plain = [0.0f32; 4];
+    for k in 0..4 {
+        let (tx, ty) = (x + (k & 1), y + (k >> 1));
+        let wt =
+            (if k & 1 == 1 { ax } else { 1.0 - ax }) * (if k >> 1 == 1 { ay } else { 1.0 - ay });
+        let c = texel(image, tx, ty);
+        let keep = on_surface(tx, ty);
+        for ch in 0..4 {
+            plain[ch] += wt * c[ch];
+            if keep {
+                sum[ch] += wt * c[ch];
+            }
+        }
+        if keep {
+            total += wt;
+        }
+    }
+    if total > 0.0 {
+        sum.map(|v| v / total)
+    } else {
+        plain
+    }
+}
+
 /// The depth buffer and fixed-point accumulators after both splat passes.
 pub fn cpu_splat(
     images: [&Image; 2],
@@ -214,8 +352,24 @@ pub fn cpu_splat(
                 let conf_sum = if p.fusion_confidence > 0.0 { conf } else { 0.0 };
                 let values = [colour[0], colour[1], colour[2], colour[3], conf_sum, 1.0];
                 for (c, v) in values.iter().enumerate() {
+                    if p.resample != 0 && c < 4 {
+                        continue;
+                    }
                     accum[base + c] =
                         accum[base + c].wrapping_add((v * s).round_ties_even() as u32);
+                }
+                if p.resample != 0 {
+                    // A view's splat maps target centre jc back to its source pixel centre
+                    // plus (jc − landing point), i.e. by −scale·F: the displacement is the
+                    // splat's own, whatever the tap.
+                    let (sx, sy) = (i as u32 % w, i as u32 / w);
+                    let jc = [(j as u32 % w) as f32 + 0.5, (j as u32 / w) as f32 + 0.5];
+                    let src = [sx as f32 + 0.5, sy as f32 + 0.5];
+                    let q = displacement_q(src, [px, py], jc, w, h);
+                    let sd = ((wt * DISP_WEIGHT_SCALE).round_ties_even() as u32).max(1);
+                    accum[base] = accum[base].wrapping_add(sd * q[0]);
+                    accum[base + 1] = accum[base + 1].wrapping_add(sd * q[1]);
+                    accum[base + 2] = accum[base + 2].wrapping_add(sd);
                 }
             }
         }
@@ -236,8 +390,21 @@ pub struct Fused {
 }
 
 /// Fused colour and (coverage, parallax) per pixel, and the colour-transfer inputs.
-pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
+pub fn cpu_fuse(
+    images: [&Image; 2],
+    keys: &[u32],
+    depth: &[u32],
+    accum: &[u32],
+    p: &ViewPassParams,
+) -> Fused {
     let n = depth.len();
+    let ranges: Vec<u32> = if p.resample != 0 {
+        (0..2)
+            .flat_map(|k| key_ranges(&keys[k * n..(k + 1) * n], p.width, p.height))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let mut colour = vec![[0.0f32; 4]; n];
     let mut aux = vec![[0.0f32; 2]; n];
     let mut diff = vec![[0.0f32; 4]; n];
@@ -263,8 +430,33 @@ pub fn cpu_fuse(depth: &[u32], accum: &[u32], p: &ViewPassParams) -> Fused {
             let conf_factor =
                 (1.0 - p.fusion_confidence) + p.fusion_confidence * conf.max(CONF_FLOOR);
             let fw = weight * cov * cov * conf_factor;
+            if p.resample != 0 {
+                let count = accum[base + 2] as f32;
+                if count >= displacement_overflow(p.width, p.height) {
+                    continue;
+                }
+                let range = displacement_range(p.width, p.height);
+                let d = [0, 1].map(|c| accum[base + c] as f32 / (count * DISP_STEPS) - range);
+                let (w, h) = (p.width as usize, p.height as usize);
+                let centre = [(i % w) as f32 + 0.5, (i / w) as f32 + 0.5];
+                let n = w * h;
+                colours[k] = sample_source(
+                    images[k],
+                    &keys[k * n..(k + 1) * n],
+                    &ranges[k * n..(k + 1) * n],
+                    [centre[0] + d[0], centre[1] + d[1]],
+                    depth[i],
+                    p,
+                );
+                if p.opaque != 0 {
+                    colours[k][3] = 1.0;
+                }
+            } else {
+                for c in 0..4 {
+                    colours[k][c] = accum[base + c] as f32 * inv;
+                }
+            }
             for c in 0..4 {
-                colours[k][c] = accum[base + c] as f32 * inv;
                 sum[c] += fw * colours[k][c];
             }
             total += fw;
@@ -435,7 +627,7 @@ pub fn cpu_view(
     let flows = [flow_ab, flow_ba];
     let keys = cpu_keys(flows, [conf_ab, conf_ba], &p);
     let (depth, accum) = cpu_splat([a, b], flows, &keys, &p);
-    let fused = cpu_fuse(&depth, &accum, &p);
+    let fused = cpu_fuse([a, b], &keys, &depth, &accum, &p);
     let sigma = params.background_sigma;
     let diff = cpu_push_pull(fused.diff, fused.diff_aux, w, h, sigma);
     let mut colour = fused.colour;
