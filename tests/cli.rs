@@ -430,18 +430,27 @@ fn png_depth(path: &Path) -> closeup::io::BitDepth {
     closeup::io::read_image_with_info(path).unwrap().1.bit_depth
 }
 
+/// A pair of 8-bit PNGs in `dir` and the same pair as 16-bit images in the format `ext16`.
+fn eight_and_sixteen_bit_pairs(dir: &Path, ext16: &str) -> [(PathBuf, PathBuf); 2] {
+    let (a8, b8) = (dir.join("a8.png"), dir.join("b8.png"));
+    write_test_image(&a8, 48, 40, 0.0);
+    write_test_image(&b8, 48, 40, 0.7);
+    let (a16, b16) = (
+        dir.join(format!("a16.{ext16}")),
+        dir.join(format!("b16.{ext16}")),
+    );
+    for (src, dst) in [(&a8, &a16), (&b8, &b16)] {
+        let img = closeup::io::read_image(src).unwrap();
+        closeup::io::write_image(dst, &img, closeup::io::BitDepth::Sixteen).unwrap();
+    }
+    [(a8, b8), (a16, b16)]
+}
+
 #[test]
 fn outputs_keep_sixteen_bit_inputs_sixteen_bit() {
     use closeup::io::BitDepth;
     let dir = temp_dir("cli_bit_depth");
-    let (a8, b8) = (dir.join("a8.png"), dir.join("b8.png"));
-    write_test_image(&a8, 48, 40, 0.0);
-    write_test_image(&b8, 48, 40, 0.7);
-    let (a16, b16) = (dir.join("a16.png"), dir.join("b16.png"));
-    for (src, dst) in [(&a8, &a16), (&b8, &b16)] {
-        let img = closeup::io::read_image(src).unwrap();
-        closeup::io::write_png16(dst, &img).unwrap();
-    }
+    let [(a8, b8), (a16, b16)] = eight_and_sixteen_bit_pairs(&dir, "png");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     for (a, b, depth) in [
         (&a8, &b8, BitDepth::Eight),
@@ -516,15 +525,8 @@ fn outputs_keep_sixteen_bit_inputs_sixteen_bit() {
 fn outputs_take_the_format_their_extension_names() {
     use closeup::io::BitDepth;
     let dir = temp_dir("cli_formats");
-    let (a8, b8) = (dir.join("a.png"), dir.join("b.png"));
-    write_test_image(&a8, 48, 40, 0.0);
-    write_test_image(&b8, 48, 40, 0.7);
     // 16-bit TIFF inputs: read, and kept 16-bit in a TIFF output.
-    let (a16, b16) = (dir.join("a16.tif"), dir.join("b16.tif"));
-    for (src, dst) in [(&a8, &a16), (&b8, &b16)] {
-        let img = closeup::io::read_image(src).unwrap();
-        closeup::io::write_image(dst, &img, BitDepth::Sixteen).unwrap();
-    }
+    let [(a8, b8), (a16, b16)] = eight_and_sixteen_bit_pairs(&dir, "tif");
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let (view_tif, view_jpg) = (dir.join("view.tif"), dir.join("view.jpg"));
     for (a, b, view) in [(&a16, &b16, &view_tif), (&a8, &b8, &view_jpg)] {
