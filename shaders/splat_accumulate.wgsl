@@ -3,8 +3,9 @@
 // confidence·weight and weight into its image's fixed-point accumulators with integer atomics,
 // so the sums (and the output) do not depend on the order of the threads.
 // In target mode (close-up) each source pixel is splatted as sub-samples spread over its
-// magnified footprint, each with the source colour sampled bilinearly at its offset, so a
-// magnified surface is resampled instead of breaking into isolated dots.
+// magnified footprint, each with the source colour sampled bilinearly at its offset (or,
+// resampling, its own source point), so a magnified surface is resampled instead of breaking
+// into isolated dots.
 #import common
 #import view_params
 
@@ -16,8 +17,9 @@
 @group(0) @binding(5) var<storage, read> keys: array<u32>;
 @group(0) @binding(6) var<storage, read> depth: array<u32>;
 // Per target pixel: A's r, g, b, a sums (resampling: displacement x, y and their weight, see
-// displacement_q); B's; (A's confidence, A's weight, B's confidence, B's weight). Three buffers of 16 bytes a pixel rather than one of 48, so that no binding
-// outgrows the storage binding limit up to 3840×2160 on lavapipe (128 MiB).
+// displacement_q); B's; (A's confidence, A's weight, B's confidence, B's weight). Three buffers
+// of 16 bytes a pixel rather than one of 48, so that no binding outgrows the storage binding
+// limit up to 3840×2160 on lavapipe (128 MiB).
 @group(0) @binding(7) var<storage, read_write> accum_colour_a: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> accum_colour_b: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read_write> accum_weights: array<atomic<u32>>;
