@@ -43,6 +43,8 @@ def main():
     ap.add_argument("--a", default=os.path.join(ROOT, "assets", "bbb", "frame_050.png"))
     ap.add_argument("--b", default=os.path.join(ROOT, "assets", "bbb", "frame_052.png"))
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--resample", default="cubic", choices=["cubic", "splat"],
+                    help="closeup's resampling of the views (closeup bench --resample)")
     args = ap.parse_args()
     w, h = (int(v) for v in args.size.lower().split("x"))
 
@@ -67,7 +69,8 @@ def main():
     dis_one_direction_ms = (time.perf_counter() - start) * 1000.0 / args.frames
     del f
 
-    cmd = [args.closeup, "bench", "--size", f"{w}x{h}", "--frames", str(args.frames), "--json", "--quiet"]
+    cmd = [args.closeup, "bench", "--size", f"{w}x{h}", "--frames", str(args.frames), "--json", "--quiet",
+           "--resample", args.resample]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     ours = json.loads(out)
     result = {

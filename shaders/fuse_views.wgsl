@@ -25,13 +25,13 @@
 @group(0) @binding(7) var<storage, read_write> diff_out: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> diff_aux_out: array<vec2<f32>>;
 @group(0) @binding(9) var<storage, read_write> transfer_out: array<f32>;
-// Resample mode: the source images, sampled where the accumulated displacements point.
-@group(0) @binding(10) var<storage, read> image_a: array<vec4<f32>>;
-@group(0) @binding(11) var<storage, read> image_b: array<vec4<f32>>;
-// The source pixels' depth keys (A's, then B's), from shaders/splat_keys.wgsl, and the range of
-// their parallax over each pixel's 4 × 4 block, from shaders/splat_key_range.wgsl.
-@group(0) @binding(12) var<storage, read> keys: array<u32>;
-@group(0) @binding(13) var<storage, read> key_ranges: array<u32>;
+// Resample mode: the source images (A's pixels, then B's, as 16-bit RGBA from
+// shaders/views_pack_images.wgsl), sampled where the accumulated displacements point; the
+// source pixels' depth keys (shaders/splat_keys.wgsl) and the range of their parallax over each
+// pixel's 4 × 4 block (shaders/splat_key_range.wgsl), both A's then B's.
+@group(0) @binding(10) var<storage, read> images: array<vec2<u32>>;
+@group(0) @binding(11) var<storage, read> keys: array<u32>;
+@group(0) @binding(12) var<storage, read> key_ranges: array<u32>;
 
 // Keeps zero-confidence splats usable where they are all there is.
 const CONF_FLOOR: f32 = 0.001;
@@ -40,10 +40,8 @@ const CONF_FLOOR: f32 = 0.001;
 const UNKNOWN_PARALLAX: f32 = 1.0e6;
 
 fn texel_at(image: u32, j: u32) -> vec4<f32> {
-    if image == 0u {
-        return image_a[j];
-    }
-    return image_b[j];
+    let p = images[image * params.width * params.height + j];
+    return vec4<f32>(unpack2x16unorm(p.x), unpack2x16unorm(p.y));
 }
 
 fn texel(image: u32, x: i32, y: i32) -> vec4<f32> {

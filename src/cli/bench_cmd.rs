@@ -29,6 +29,9 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// How the views resample the images (see `closeup interpolate --help`).
+    #[arg(long, default_value = "cubic", value_name = "cubic|splat")]
+    resample: String,
     /// The pair to interpolate (defaults: the bundled Big Buck Bunny frames 50 and 52).
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/bbb/frame_050.png"))]
     a: PathBuf,
@@ -79,7 +82,11 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
         .gpu()
         .check_size(width, height, closeup::views::MAX_BINDING_BYTES_PER_PIXEL)
         .map_err(closeup::Error::from)?;
-    let options = PipelineOptions::for_video();
+    let mut options = PipelineOptions::for_video();
+    options.views.resampling = args
+        .resample
+        .parse()
+        .map_err(|e: String| Failure::Usage(format!("--resample: {e}")))?;
     let ts = [0.5f32];
 
     let frame = |a: &Image, b: &Image| -> closeup::Result<(Vec<Image>, Vec<PassTiming>)> {

@@ -89,6 +89,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/splat_key_range.wgsl"),
     ),
     (
+        "views_pack_images",
+        include_str!("../../shaders/views_pack_images.wgsl"),
+    ),
+    (
         "splat_depth",
         include_str!("../../shaders/splat_depth.wgsl"),
     ),

@@ -77,7 +77,7 @@ pub enum Resampling {
     /// Near a depth edge, where the kernel would reach into another surface, the sample is
     /// bilinear over the winning surface's texels only. Measured (README, Scores): real video
     /// +0.7 dB at 1280×720 and +2.4 dB at 448×256 on the 14 Big Buck Bunny triplets, synthetic
-    /// views −0.3 to +1.7 dB, close-ups −0.5 to +0.1 dB; about a quarter more GPU time.
+    /// views −0.3 to +1.7 dB, close-ups −0.5 to +0.1 dB; about 6 % more time at 720p.
     Cubic,
 }
 
@@ -232,6 +232,8 @@ struct ViewResources {
     /// resampling; shaders/splat_key_range.wgsl), and the rows pass's output.
     key_ranges: wgpu::Buffer,
     key_ranges_rows: wgpu::Buffer,
+    /// A's pixels then B's as 16-bit RGBA (cubic resampling; shaders/views_pack_images.wgsl).
+    packed_images: wgpu::Buffer,
     depth: wgpu::Buffer,
     /// Fixed-point sums per target pixel, four u32s each: A's r, g, b, a (resampling: its
     /// displacement x, y and their weight); B's; (A's confidence, A's weight, B's confidence,
@@ -273,6 +275,7 @@ pub struct ViewPasses {
     keys: wgpu::ComputePipeline,
     key_range_rows: wgpu::ComputePipeline,
     key_range_columns: wgpu::ComputePipeline,
+    pack_images: wgpu::ComputePipeline,
     depth: wgpu::ComputePipeline,
     accumulate: wgpu::ComputePipeline,
     fuse: wgpu::ComputePipeline,
@@ -292,6 +295,7 @@ impl PassSet for ViewPasses {
             keys: gpu.compute_pipeline("splat_keys", "main")?,
             key_range_rows: gpu.compute_pipeline("splat_key_range", "rows")?,
             key_range_columns: gpu.compute_pipeline("splat_key_range", "columns")?,
+            pack_images: gpu.compute_pipeline("views_pack_images", "main")?,
             depth: gpu.compute_pipeline("splat_depth", "main")?,
             accumulate: gpu.compute_pipeline("splat_accumulate", "main")?,
             fuse: gpu.compute_pipeline("fuse_views", "main")?,
@@ -362,6 +366,7 @@ impl ViewPasses {
             keys: gpu.storage_buffer("views keys", n * 2 * 4),
             key_ranges: gpu.storage_buffer("views key ranges", n * 2 * 4),
             key_ranges_rows: gpu.storage_buffer("views key ranges rows", n * 2 * 4),
+            packed_images: gpu.storage_buffer("views packed images", n * 2 * 8),
             depth: gpu.storage_buffer("views depth", n * 4),
             accum_colour_a: gpu.storage_buffer("views accum colour A", n * 16),
             accum_colour_b: gpu.storage_buffer("views accum colour B", n * 16),
@@ -630,6 +635,19 @@ impl ViewPasses {
                     pass.set_bind_group(0, &bind, &[]);
                     pass.dispatch_workgroups(gx, gy, 2);
                 }
+                let bind = gpu.bind_buffers(
+                    "views_pack_images",
+                    &self.pack_images,
+                    &[
+                        &pair_params,
+                        inputs.image_a,
+                        inputs.image_b,
+                        &r.packed_images,
+                    ],
+                );
+                pass.set_pipeline(&self.pack_images);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(gx, gy, 2);
             }
         }
         Ok(r)
@@ -702,8 +720,7 @@ impl ViewPasses {
                 &r.diff.colour[0],
                 &r.diff.aux[0],
                 &r.transfer,
-                inputs.image_a,
-                inputs.image_b,
+                &r.packed_images,
                 &r.keys,
                 &r.key_ranges,
             ],

@@ -186,10 +186,12 @@ fn displacement_q(src: [f32; 2], pos: [f32; 2], jc: [f32; 2], w: u32, h: u32) ->
     })
 }
 
+/// A source texel as the resampling reads it: 16-bit unorm (shaders/views_pack_images.wgsl).
 fn texel(image: &Image, x: i32, y: i32) -> [f32; 4] {
     let x = x.clamp(0, image.width as i32 - 1) as usize;
     let y = y.clamp(0, image.height as i32 - 1) as usize;
     image.pixels[y * image.width as usize + x]
+        .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round_ties_even() / 65535.0)
 }
 
 fn cubic_weights(a: f32) -> [f32; 4] {
