@@ -430,6 +430,21 @@ fn png_depth(path: &Path) -> closeup::io::BitDepth {
     closeup::io::read_image_with_info(path).unwrap().1.bit_depth
 }
 
+/// `closeup interpolate A B -t 0.5 -o OUT -q`, which must succeed.
+fn interpolate_at_half(a: &Path, b: &Path, out: &Path) {
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    assert_success(&closeup(&[
+        "interpolate",
+        &s(a),
+        &s(b),
+        "-t",
+        "0.5",
+        "-o",
+        &s(out),
+        "-q",
+    ]));
+}
+
 /// A pair of 8-bit PNGs in `dir` and the same pair as 16-bit images in the format `ext16`.
 fn eight_and_sixteen_bit_pairs(dir: &Path, ext16: &str) -> [(PathBuf, PathBuf); 2] {
     let (a8, b8) = (dir.join("a8.png"), dir.join("b8.png"));
@@ -461,17 +476,7 @@ fn outputs_keep_sixteen_bit_inputs_sixteen_bit() {
         let view = dir.join("view.png");
         let zoom = dir.join("zoom.png");
         let simple = dir.join("simple.png");
-        let out = closeup(&[
-            "interpolate",
-            &s(a),
-            &s(b),
-            "-t",
-            "0.5",
-            "-o",
-            &s(&view),
-            "-q",
-        ]);
-        assert_success(&out);
+        interpolate_at_half(a, b, &view);
         let out = closeup(&[
             "zoom",
             &s(a),
@@ -530,17 +535,7 @@ fn outputs_take_the_format_their_extension_names() {
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let (view_tif, view_jpg) = (dir.join("view.tif"), dir.join("view.jpg"));
     for (a, b, view) in [(&a16, &b16, &view_tif), (&a8, &b8, &view_jpg)] {
-        let out = closeup(&[
-            "interpolate",
-            &s(a),
-            &s(b),
-            "-t",
-            "0.5",
-            "-o",
-            &s(view),
-            "-q",
-        ]);
-        assert_success(&out);
+        interpolate_at_half(a, b, view);
     }
     assert_eq!(&std::fs::read(&view_tif).unwrap()[..2], b"II");
     let (_, info) = closeup::io::read_image_with_info(&view_tif).unwrap();

@@ -83,10 +83,7 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
         .check_size(width, height, closeup::views::MAX_BINDING_BYTES_PER_PIXEL)
         .map_err(closeup::Error::from)?;
     let mut options = PipelineOptions::for_video();
-    options.views.resampling = args
-        .resample
-        .parse()
-        .map_err(|e: String| Failure::Usage(format!("--resample: {e}")))?;
+    options.views.resampling = super::parse_resample(&args.resample)?;
     let ts = [0.5f32];
 
     let frame = |a: &Image, b: &Image| -> closeup::Result<(Vec<Image>, Vec<PassTiming>)> {

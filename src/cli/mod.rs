@@ -34,6 +34,12 @@ impl From<closeup::Error> for Failure {
 
 pub type CliResult = Result<(), Failure>;
 
+/// `--resample cubic|splat`, as a one-line usage error otherwise.
+pub(crate) fn parse_resample(s: &str) -> Result<closeup::views::Resampling, Failure> {
+    s.parse()
+        .map_err(|e: String| Failure::Usage(format!("--resample: {e}")))
+}
+
 /// Rejects, before any work is done, image outputs whose extension names no format closeup
 /// writes (PNG, JPEG, TIFF): a usage error, and nothing is written.
 pub(crate) fn check_image_outputs<'a>(
@@ -205,10 +211,7 @@ impl PipelineArgs {
                 )));
             }
         }
-        let resampling = self
-            .resample
-            .parse()
-            .map_err(|e: String| Failure::Usage(format!("--resample: {e}")))?;
+        let resampling = parse_resample(&self.resample)?;
         let flow = self.flow.params();
         flow.validate().map_err(|e| Failure::Usage(e.to_string()))?;
         let mut options = closeup::pipeline::PipelineOptions {
