@@ -1,6 +1,9 @@
 // One red–black Gauss–Seidel half-sweep of the variational refinement: the pixels of one
 // checkerboard colour minimise, in place, the linearised energy
-//   phi(r²) with r = Iz + g·(u − u0)   (Charbonnier data term, reweighted from the current u)
+//   phi(r²) with r = Iz + g·(u − u0)   (Charbonnier brightness term, reweighted from the
+//                                        current u)
+//   + gamma psi(|rg|²), rg = Hz + H·(u − u0)
+//                                       (Charbonnier gradient term, normalised in prepare)
 //   + alpha Σ_n d_pn |u − u_n|²        (total variation, diffusivity lagged from prepare,
 //                                        damped across intensity edges)
 //   + beta c |u − u_initial|²          (confident LK vectors stay near their value)
@@ -21,6 +24,8 @@
 @group(0) @binding(6) var<storage, read> confidence: array<f32>;
 // Link weights of the four neighbours, from flow_variational_links.
 @group(0) @binding(7) var<storage, read> links: array<vec4<f32>>;
+// Normalised gradient-constancy term from prepare: (Axx, Axy, Ayy, Izx); Izy is terms.w.
+@group(0) @binding(8) var<storage, read> hessian_terms: array<vec4<f32>>;
 
 // Neighbour at (x, y) + (dx, dy) weighted by its link; loads clamped so every lane runs the same
 // code, the link being zero outside the image.
@@ -43,8 +48,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let a = anchor[i];
     let u = flow[i];
     let g = t.xy;
-    let r = t.z + dot(g, u - a.xy);
-    let phi = 1.0 / sqrt(r * r + vparams.eps_data * vparams.eps_data);
+    let du = u - a.xy;
+    let eps2 = vparams.eps_data * vparams.eps_data;
+    let r = t.z + dot(g, du);
+    let phi = 1.0 / sqrt(r * r + eps2);
+    let hs = hessian_terms[i];
+    let hx = hs.xy;
+    let hy = hs.yz;
+    let hz = vec2<f32>(hs.w, t.w);
+    let rg = hz + vec2<f32>(dot(hx, du), dot(hy, du));
+    let psi = vparams.gamma / sqrt(dot(rg, rg) + eps2);
     let xi = i32(x);
     let yi = i32(id.y);
     // The neighbours are of the other colour: not written by this dispatch.
@@ -54,10 +67,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let alpha = vparams.alpha;
     let beta = vparams.proximity * confidence[i];
     // (phi g gᵀ + alpha W + beta) u = phi g (g·u0 − Iz) + alpha Σ d u_n + beta u_initial
-    let m00 = phi * g.x * g.x + alpha * n.z + beta;
-    let m01 = phi * g.x * g.y;
-    let m11 = phi * g.y * g.y + alpha * n.z + beta;
-    let rhs = phi * g * (dot(g, a.xy) - t.z) + alpha * n.xy + beta * initial[i];
+    // H is symmetric: HᵀH = [[hx·hx, hx·hy], [hx·hy, hy·hy]].
+    let m00 = phi * g.x * g.x + psi * dot(hx, hx) + alpha * n.z + beta;
+    let m01 = phi * g.x * g.y + psi * dot(hx, hy);
+    let m11 = phi * g.y * g.y + psi * dot(hy, hy) + alpha * n.z + beta;
+    let hu0 = vec2<f32>(dot(hx, a.xy), dot(hy, a.xy)) - hz;
+    let rhs = phi * g * (dot(g, a.xy) - t.z) + psi * (hx * hu0.x + hy * hu0.y) + alpha * n.xy
+        + beta * initial[i];
     let det = m00 * m11 - m01 * m01;
     if det <= 1e-12 {
         return;

@@ -63,7 +63,8 @@ const _: () = assert!(std::mem::size_of::<FlowLevelParams>() == 208);
 pub struct VariationalParams {
     /// Checkerboard colour a relax dispatch updates: pixels with (x + y) % 2 == parity.
     pub parity: u32,
-    pub _pad: u32,
+    /// Added to the squared gradient norms that normalise the data terms.
+    pub zeta: f32,
     pub alpha: f32,
     pub omega: f32,
     pub eps_data: f32,
@@ -72,8 +73,11 @@ pub struct VariationalParams {
     pub inv_edge: f32,
     /// Weight (times confidence) holding each vector near its value before the refinement.
     pub proximity: f32,
+    /// Weight of the gradient-constancy term against the brightness term.
+    pub gamma: f32,
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<VariationalParams>() == 32);
+const _: () = assert!(std::mem::size_of::<VariationalParams>() == 48);
 
 /// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
 #[repr(C)]

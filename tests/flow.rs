@@ -178,22 +178,53 @@ fn gpu_variational_refinement_matches_reference() {
         normalise: Normalise::Off,
         ..FlowParams::default()
     };
-    let out = r.flow(&a, &b, &params).unwrap();
     let init = vec![[0.0f32; 2]; (w * h) as usize];
     let (la, lb) = (a.luma(), b.luma());
-    let lk = cpu_lk_level(&la, &lb, w, h, &init, &params);
-    let reference = cpu_variational(&la, &lb, w, h, &lk, &out.confidence_forward, &params);
-    let max_err = max_component_difference(&out.forward.vectors, &reference);
+    let mut refined = Vec::new();
+    // Without and with a strong gradient-constancy term, so that its terms are compared too.
+    for variational_gamma in [0.0, 0.5] {
+        let params = FlowParams {
+            variational_gamma,
+            ..params.clone()
+        };
+        let out = r.flow(&a, &b, &params).unwrap();
+        let lk = cpu_lk_level(&la, &lb, w, h, &init, &params);
+        let reference = cpu_variational(&la, &lb, w, h, &lk, &out.confidence_forward, &params);
+        let max_err = max_component_difference(&out.forward.vectors, &reference);
+        assert!(
+            max_err <= 0.05,
+            "GPU vs reference variational refinement (gamma {variational_gamma}): max error {max_err} px"
+        );
+        // The refinement changed the flow, so the comparison is not the LK test again.
+        let moved = max_component_difference(&lk, &reference);
+        assert!(
+            moved > 0.05,
+            "the refinement barely changed the flow: {moved} px"
+        );
+        refined.push(reference);
+    }
+    let gamma_moved = max_component_difference(&refined[0], &refined[1]);
     assert!(
-        max_err <= 0.05,
-        "GPU vs reference variational refinement: max error {max_err} px"
+        gamma_moved > 0.01,
+        "the gradient term barely changed the flow: {gamma_moved} px"
     );
-    // The refinement changed the flow, so the comparison is not the LK test again.
-    let moved = max_component_difference(&lk, &reference);
-    assert!(
-        moved > 0.05,
-        "the refinement barely changed the flow: {moved} px"
-    );
+}
+
+#[test]
+fn gradient_constancy_lowers_the_flow_error_of_a_scene() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("layers", 320, 240).unwrap();
+    let aepe = |variational_gamma: f32| {
+        let params = FlowParams {
+            variational_gamma,
+            ..FlowParams::default()
+        };
+        let out = r.flow(&scene.views[0], &scene.views[4], &params).unwrap();
+        flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01)).aepe
+    };
+    let (without, with) = (aepe(0.0), aepe(0.3));
+    eprintln!("layers 320x240 AEPE: gamma 0 {without:.4} px, gamma 0.3 {with:.4} px");
+    assert!(with < 0.95 * without, "{with} vs {without}");
 }
 
 #[test]

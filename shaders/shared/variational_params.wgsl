@@ -3,7 +3,8 @@
 struct VariationalParams {
     // Which checkerboard colour a relax dispatch updates: pixels with (x + y) % 2 == parity.
     parity: u32,
-    _pad: u32,
+    // Added to the squared gradient norms that normalise the data terms (flat areas).
+    zeta: f32,
     // Weight of the smoothness term against the data term.
     alpha: f32,
     // Over-relaxation factor of the red–black Gauss–Seidel update (1 = plain Gauss–Seidel).
@@ -16,4 +17,9 @@ struct VariationalParams {
     inv_edge: f32,
     // Weight, times confidence, that holds each vector near its value before the refinement.
     proximity: f32,
+    // Weight of the gradient-constancy term against the brightness term.
+    gamma: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }

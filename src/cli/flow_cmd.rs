@@ -74,6 +74,10 @@ pub struct FlowParamArgs {
     /// Smoothness weight (total variation) of the variational refinement.
     #[arg(long, default_value_t = FlowParams::default().variational_alpha)]
     pub flow_variational_alpha: f32,
+    /// Weight of the gradient-constancy data term of the variational refinement against its
+    /// brightness term (0 = brightness constancy only); it tolerates lighting differences.
+    #[arg(long, default_value_t = FlowParams::default().variational_gamma)]
+    pub flow_variational_gamma: f32,
     /// Smallest eigenvalue of a window's structure tensor at which its confidence is halved
     /// (0 = textureless windows count as much as textured ones).
     #[arg(long, default_value_t = FlowParams::default().texture_threshold)]
@@ -117,6 +121,7 @@ impl FlowParamArgs {
             variational_iterations: self.flow_variational_iterations,
             variational_sweeps: self.flow_variational_sweeps,
             variational_alpha: self.flow_variational_alpha,
+            variational_gamma: self.flow_variational_gamma,
             texture_threshold: self.flow_texture_threshold,
             ..FlowParams::default()
         }

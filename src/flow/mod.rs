@@ -111,6 +111,14 @@ pub struct FlowParams {
     /// `flat` −1.3 dB, the others within ±0.3). Larger values kept lowering AEPE but cost the
     /// views of `flat` and `moving` more (0.6: −1.9 and −0.5 dB).
     pub variational_alpha: f32,
+    /// Weight of the gradient-constancy data term (normalised by the Hessian's norm, so a
+    /// distance in pixels) against the brightness term. It lowers the AEPE on every scene and on
+    /// the real Motorcycle stereo pair, the more the larger it is (0.3: Motorcycle 1.286 →
+    /// 1.184 px, at twice the size 2.663 → 2.435, `moving` 0.305 → 0.228), but it gains less
+    /// where one image is resampled (blurred) relative to the other: at 0.3 a registered pair's
+    /// AEPE, though lower than before (0.111 → 0.082 px), is 32 % above its unrotated pair's,
+    /// where issue 4 asks at most 20 %. 0.05 keeps that at 16 % (Motorcycle 1.262, ×2 2.596).
+    pub variational_gamma: f32,
     /// Smallest eigenvalue of the window's structure tensor at which confidence is halved
     /// (0 = trust textureless windows as much as textured ones).
     pub texture_threshold: f32,
@@ -143,6 +151,7 @@ impl Default for FlowParams {
             variational_iterations: 2,
             variational_sweeps: 3,
             variational_alpha: 0.3,
+            variational_gamma: 0.05,
             texture_threshold: 2e-5,
             normalise: Normalise::MeanStd,
         }
@@ -190,6 +199,9 @@ impl FlowParams {
         }
         if !(self.variational_alpha.is_finite() && self.variational_alpha > 0.0) {
             return bad("variational alpha must be positive");
+        }
+        if !(self.variational_gamma.is_finite() && self.variational_gamma >= 0.0) {
+            return bad("variational gamma must be a non-negative number");
         }
         if self.iterations > 100
             || self.coarse_extra_iterations > 100
@@ -248,10 +260,14 @@ pub struct FlowPasses {
 /// Over-relaxation of the red–black sweeps: faster convergence than plain Gauss–Seidel at a
 /// fixed sweep count, still stable for this (diagonally dominant) system.
 pub(crate) const VARIATIONAL_OMEGA: f32 = 1.6;
-/// Charbonnier epsilons: of the brightness residual (normalised luma, std 0.15), and of the
-/// flow gradient (pixels per pixel).
+/// Charbonnier epsilons: of the data residuals (brightness in normalised luma, std 0.15; the
+/// normalised gradient term in pixels), and of the flow gradient (pixels per pixel).
 pub(crate) const VARIATIONAL_EPS_DATA: f32 = 0.002;
 pub(crate) const VARIATIONAL_EPS_SMOOTH: f32 = 0.01;
+/// Added to the squared norm of the Hessian that normalises the gradient-constancy term, so that
+/// the residual of a flat area (luma normalised to std 0.15; a faint texture's second
+/// difference is ~0.005) is not blown up into a confident distance.
+pub(crate) const VARIATIONAL_ZETA: f32 = 5e-4;
 /// Pull (times the forward–backward confidence) of each vector towards its value before the
 /// refinement: without it the smoothness washes out the flow of 1–2 px wide structures (thin
 /// scene views: 31.6 dB without, 35.1 with, 36.0 with no refinement at all, measured with
@@ -431,6 +447,8 @@ impl FlowPasses {
             let scratch = gpu.storage_buffer(&format!("flow {name} products"), work * 16);
             let tmp = gpu.storage_buffer(&format!("flow {name} window tmp"), work * 16);
             let links = gpu.storage_buffer(&format!("flow {name} variational links"), work * 16);
+            let hessian_terms =
+                gpu.storage_buffer(&format!("flow {name} variational hessian"), work * 16);
             let confidence = gpu.storage_buffer(&format!("flow {name} confidence"), work * 4);
             let level_px = |l: usize| if l >= finest { px(sizes[l]) } else { 1 };
             let flow: Vec<wgpu::Buffer> = (0..n)
@@ -558,7 +576,7 @@ impl FlowPasses {
                             gpu.bind_buffers(
                                 &label("variational prepare"),
                                 &self.variational_prepare,
-                                &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp],
+                                &[p, vp_red, tpl_l, tgt_l, r, &scratch, &tmp, &hessian_terms],
                             ),
                             gpu.bind_buffers(
                                 &label("variational links"),
@@ -568,12 +586,32 @@ impl FlowPasses {
                             gpu.bind_buffers(
                                 &label("variational red"),
                                 &self.variational_relax,
-                                &[p, vp_red, &scratch, &tmp, r, o, &confidence, &links],
+                                &[
+                                    p,
+                                    vp_red,
+                                    &scratch,
+                                    &tmp,
+                                    r,
+                                    o,
+                                    &confidence,
+                                    &links,
+                                    &hessian_terms,
+                                ],
                             ),
                             gpu.bind_buffers(
                                 &label("variational black"),
                                 &self.variational_relax,
-                                &[p, vp_black, &scratch, &tmp, r, o, &confidence, &links],
+                                &[
+                                    p,
+                                    vp_black,
+                                    &scratch,
+                                    &tmp,
+                                    r,
+                                    o,
+                                    &confidence,
+                                    &links,
+                                    &hessian_terms,
+                                ],
                             ),
                         ]
                     });
@@ -916,6 +954,8 @@ impl FlowPasses {
                 alpha: params.variational_alpha,
                 omega: VARIATIONAL_OMEGA,
                 eps_data: VARIATIONAL_EPS_DATA,
+                zeta: VARIATIONAL_ZETA,
+                gamma: params.variational_gamma,
                 eps_smooth: VARIATIONAL_EPS_SMOOTH,
                 // The fill's colour sigma: both keep one surface's flow off its neighbours.
                 inv_edge: 1.0 / (2.0 * params.colour_sigma * params.colour_sigma),

@@ -6,7 +6,7 @@
 
 use super::{
     FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,
-    VARIATIONAL_PROXIMITY,
+    VARIATIONAL_PROXIMITY, VARIATIONAL_ZETA,
 };
 
 /// Whether a continuous position (pixel centres at i + 0.5) lies on the w × h image, edges
@@ -159,9 +159,13 @@ pub fn cpu_variational(
     let inv_edge = 1.0 / (2.0 * params.colour_sigma * params.colour_sigma);
     let eps_s2 = VARIATIONAL_EPS_SMOOTH * VARIATIONAL_EPS_SMOOTH;
     let eps_d2 = VARIATIONAL_EPS_DATA * VARIATIONAL_EPS_DATA;
+    let zeta2 = VARIATIONAL_ZETA * VARIATIONAL_ZETA;
+    let gamma = params.variational_gamma;
     for _ in 0..params.variational_iterations {
-        // (gx, gy, Iz) and (u0, diffusivity, luma) per pixel.
+        // Brightness term (gx, gy, Iz), normalised gradient term (Axx, Axy, Ayy, Izx,
+        // Izy) and (u0, diffusivity, luma) per pixel.
         let mut terms = vec![[0.0f32; 3]; n];
+        let mut hessian = vec![[0.0f32; 5]; n];
         let mut anchor = vec![[0.0f32; 4]; n];
         for y in 0..h as i64 {
             for x in 0..w as i64 {
@@ -169,16 +173,23 @@ pub fn cpu_variational(
                 let u0 = flow[i];
                 let (qx, qy) = (x as f32 + 0.5 + u0[0], y as f32 + 0.5 + u0[1]);
                 if inside_image(qx, qy, w, h) {
-                    let s = |px: f32, py: f32| bilinear(target, w, h, px, py);
-                    let gtx = 0.5 * (s(qx + 1.0, qy) - s(qx - 1.0, qy));
-                    let gty = 0.5 * (s(qx, qy + 1.0) - s(qx, qy - 1.0));
-                    let g0x = 0.5 * (at(template, w, h, x + 1, y) - at(template, w, h, x - 1, y));
-                    let g0y = 0.5 * (at(template, w, h, x, y + 1) - at(template, w, h, x, y - 1));
-                    terms[i] = [
-                        0.5 * (gtx + g0x),
-                        0.5 * (gty + g0y),
-                        s(qx, qy) - template[i],
-                    ];
+                    // (mean, difference) of the target at q + o and the template at p + o.
+                    let pair = |ox: i64, oy: i64| {
+                        let t = bilinear(target, w, h, qx + ox as f32, qy + oy as f32);
+                        let s = at(template, w, h, x + ox, y + oy);
+                        [0.5 * (t + s), t - s]
+                    };
+                    let (c, l, r, u, d) =
+                        (pair(0, 0), pair(-1, 0), pair(1, 0), pair(0, -1), pair(0, 1));
+                    let g = [0.5 * (r[0] - l[0]), 0.5 * (d[0] - u[0])];
+                    let axx = 0.25 * (pair(2, 0)[0] - 2.0 * c[0] + pair(-2, 0)[0]);
+                    let ayy = 0.25 * (pair(0, 2)[0] - 2.0 * c[0] + pair(0, -2)[0]);
+                    let axy =
+                        0.25 * (pair(1, 1)[0] - pair(-1, 1)[0] - pair(1, -1)[0] + pair(-1, -1)[0]);
+                    let gz = [0.5 * (r[1] - l[1]), 0.5 * (d[1] - u[1])];
+                    let sh = 1.0 / (axx * axx + 2.0 * axy * axy + ayy * ayy + zeta2).sqrt();
+                    terms[i] = [g[0], g[1], c[1]];
+                    hessian[i] = [axx * sh, axy * sh, ayy * sh, gz[0] * sh, gz[1] * sh];
                 }
                 let fx = at(&flow, w, h, x + 1, y);
                 let fy = at(&flow, w, h, x, y + 1);
@@ -201,8 +212,15 @@ pub fn cpu_variational(
                         let [gx, gy, iz] = terms[i];
                         let a = anchor[i];
                         let u = flow[i];
-                        let r = iz + gx * (u[0] - a[0]) + gy * (u[1] - a[1]);
+                        let du = [u[0] - a[0], u[1] - a[1]];
+                        let r = iz + gx * du[0] + gy * du[1];
                         let phi = 1.0 / (r * r + eps_d2).sqrt();
+                        let [hxx, hxy, hyy, hzx, hzy] = hessian[i];
+                        let rg = [
+                            hzx + hxx * du[0] + hxy * du[1],
+                            hzy + hxy * du[0] + hyy * du[1],
+                        ];
+                        let psi = gamma / (rg[0] * rg[0] + rg[1] * rg[1] + eps_d2).sqrt();
                         let mut weight_sum = 0.0;
                         let mut nb = [0.0f32; 2];
                         let neighbours = [
@@ -220,13 +238,26 @@ pub fn cpu_variational(
                         }
                         let alpha = params.variational_alpha;
                         let beta = VARIATIONAL_PROXIMITY * confidence[i];
-                        let m00 = phi * gx * gx + alpha * weight_sum + beta;
-                        let m01 = phi * gx * gy;
-                        let m11 = phi * gy * gy + alpha * weight_sum + beta;
+                        let m00 = phi * gx * gx
+                            + psi * (hxx * hxx + hxy * hxy)
+                            + alpha * weight_sum
+                            + beta;
+                        let m01 = phi * gx * gy + psi * (hxx * hxy + hxy * hyy);
+                        let m11 = phi * gy * gy
+                            + psi * (hxy * hxy + hyy * hyy)
+                            + alpha * weight_sum
+                            + beta;
                         let gu0 = gx * a[0] + gy * a[1] - iz;
+                        let hu0 = [hxx * a[0] + hxy * a[1] - hzx, hxy * a[0] + hyy * a[1] - hzy];
                         let rhs = [
-                            phi * gx * gu0 + alpha * nb[0] + beta * init[i][0],
-                            phi * gy * gu0 + alpha * nb[1] + beta * init[i][1],
+                            phi * gx * gu0
+                                + psi * (hxx * hu0[0] + hxy * hu0[1])
+                                + alpha * nb[0]
+                                + beta * init[i][0],
+                            phi * gy * gu0
+                                + psi * (hxy * hu0[0] + hyy * hu0[1])
+                                + alpha * nb[1]
+                                + beta * init[i][1],
                         ];
                         let det = m00 * m11 - m01 * m01;
                         if det <= 1e-12 {
