@@ -66,8 +66,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         + neighbour(d.w, xi, yi + 1);
     let alpha = vparams.alpha;
     let beta = vparams.proximity * confidence[i];
-    // (phi g gᵀ + alpha W + beta) u = phi g (g·u0 − Iz) + alpha Σ d u_n + beta u_initial
-    // H is symmetric: HᵀH = [[hx·hx, hx·hy], [hx·hy, hy·hy]].
+    // (phi g gᵀ + psi HᵀH + alpha W + beta) u
+    //     = phi g (g·u0 − Iz) + psi Hᵀ(H u0 − Hz) + alpha Σ d u_n + beta u_initial,
+    // H symmetric with rows hx, hy: HᵀH = [[hx·hx, hx·hy], [hx·hy, hy·hy]].
     let m00 = phi * g.x * g.x + psi * dot(hx, hx) + alpha * n.z + beta;
     let m01 = phi * g.x * g.y + psi * dot(hx, hy);
     let m11 = phi * g.y * g.y + psi * dot(hy, hy) + alpha * n.z + beta;
