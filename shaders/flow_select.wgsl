@@ -6,6 +6,14 @@
 // its colour. The far ring reaches past the blended band where two surfaces' motions differ a
 // lot (with LK at half resolution: `moving` B→A 0.502 → 0.409 px, every scene's AEPE lower);
 // the near one keeps thin structures' own motion (without it `thin`'s views lose 0.7 dB).
+// Where the LK solves for a brightness offset (weight k = params.offset_weight, set from how
+// far the colour correction moved the colours), the cost first takes k times the mean of the
+// cross's five differences off each, so that the same local offset does not decide which
+// candidate wins: under a ×0.9…×1.1 lighting ramp across B the absolute cost picked wrong
+// neighbours (`layers` 320×240 through the CLI: 3.1 px AEPE, 0.27 now). The mean is unweighted: with the colour
+// weights it is the centre's own colour's, and a 1 px wire matched onto background became a
+// uniform offset that cost nothing (`thin` views −5.7 dB). Not applied where k is 0: on pairs
+// of one exposure it lowered the AEPE of most scenes but cost `thin`'s views 1.4 dB at k = 0.5.
 #import common
 #import flow_params
 
@@ -77,6 +85,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         1.0 / (1.0 + (tu - tc) * (tu - tc) * inv_c),
         1.0 / (1.0 + (td - tc) * (td - tc) * inv_c),
     );
+    let k = params.offset_weight;
     var best = src[i];
     var best_cost = 3.0e38;
     // Own flow, then the neighbours at ±offset, ±offset/2 and ±2·offset along x and y.
@@ -98,8 +107,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let f = src[clamp_xy(q.x, q.y, w, h)];
         let s = p + f;
         let cross = sample_cross(s);
-        let e = cross.arms - vec4<f32>(tl, tr, tu, td);
-        let e0 = cross.centre - tc;
+        let e_raw = cross.arms - vec4<f32>(tl, tr, tu, td);
+        let e0_raw = cross.centre - tc;
+        let shift = k * 0.2 * (e0_raw + dot(e_raw, vec4<f32>(1.0)));
+        let e = e_raw - vec4<f32>(shift);
+        let e0 = e0_raw - shift;
         let cost = abs(e0) + dot(wt, abs(e));
         // Strictly cheaper only, so that ties keep the pixel's own flow.
         if cost < best_cost {

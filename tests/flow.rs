@@ -464,3 +464,44 @@ fn automatic_offset_compensation_follows_the_colour_correction() {
         "a moderate correction gives a partial weight, got {k}"
     );
 }
+
+/// B lit by a horizontal ramp (×0.9 at the left edge to ×1.1 at the right), as vignetting or a
+/// light off to one side does: a global colour LUT cannot remove it, so the flow itself must
+/// tolerate a local brightness offset. With the offset compensation on (what `auto` picks for
+/// such a pair) LK did, but the candidate selection compared absolute brightness and snapped
+/// pixels to wrong neighbours' flows: 3.25 px AEPE on this pair before its cost was made
+/// offset-invariant, 0.20 after (from PNG files through the CLI: 3.1 and 0.27, DIS-medium 1.02).
+#[test]
+fn flow_tolerates_a_lighting_ramp() {
+    let r = common::renderer();
+    let (w, h) = (320, 240);
+    let scene = closeup::scene::render_scene("layers", w, h).unwrap();
+    let mut lit = scene.views[4].clone();
+    for y in 0..h {
+        for x in 0..w {
+            let gain = 0.9 + 0.2 * x as f32 / (w - 1) as f32;
+            let [cr, cg, cb, ca] = lit.get(x, y);
+            lit.set(
+                x,
+                y,
+                [
+                    (cr * gain).min(1.0),
+                    (cg * gain).min(1.0),
+                    (cb * gain).min(1.0),
+                    ca,
+                ],
+            );
+        }
+    }
+    let params = FlowParams {
+        offset_compensation: Some(1.0),
+        ..FlowParams::default()
+    };
+    let out = r.flow(&scene.views[0], &lit, &params).unwrap();
+    let e = flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01));
+    eprintln!(
+        "layers 320x240, B under a ×0.9…×1.1 ramp: AEPE {:.3} px",
+        e.aepe
+    );
+    assert!(e.aepe < 0.5, "AEPE {}", e.aepe);
+}
