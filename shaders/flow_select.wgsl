@@ -10,10 +10,11 @@
 // far the colour correction moved the colours), the cost first takes k times the mean of the
 // cross's five differences off each, so that the same local offset does not decide which
 // candidate wins: under a ×0.9…×1.1 lighting ramp across B the absolute cost picked wrong
-// neighbours (`layers` 320×240 through the CLI: 3.1 px AEPE, 0.27 now). The mean is unweighted: with the colour
-// weights it is the centre's own colour's, and a 1 px wire matched onto background became a
-// uniform offset that cost nothing (`thin` views −5.7 dB). Not applied where k is 0: on pairs
-// of one exposure it lowered the AEPE of most scenes but cost `thin`'s views 1.4 dB at k = 0.5.
+// neighbours (`layers` 320×240 through the CLI: 3.1 px AEPE, 0.27 now). The mean is unweighted:
+// with the colour weights it is the centre's own colour's, and a 1 px wire matched onto
+// background became a uniform offset that cost nothing (`thin` views −5.7 dB). Not applied
+// where k is 0: on pairs of one exposure it lowers most scenes' AEPE, but a registered pair's
+// gains less than its unrotated pair's (README: issue 4's 20 % bound).
 #import common
 #import flow_params
 
