@@ -1,12 +1,12 @@
 // Linearisation step of the variational refinement: at the current flow u0 it records, per pixel,
 // two data terms on the image A = mean of the template at p and the target at p + u0 (both
-// sampled at the same integer offsets around their point), Iz = target(p + u0 + o) − template(p + o):
+// sampled at the same integer offsets o around their point),
+// Iz = target(p + u0 + o) − template(p + o):
 //   brightness constancy  Iz + ∇A·du    in luma: its weight grows with the contrast, so a sharp
 //                                       edge pins the flow across it (1–2 px wide structures)
 //   gradient constancy    ∇Iz + H(A)·du divided by the Hessian's norm (|H|² + ζ²), a distance in
-//                                       pixels: texture of any contrast counts, and a lighting
-//                                       difference between the views that shifts or scales
-//                                       the luma locally leaves it unchanged
+//                                       pixels: texture of any contrast counts, and a smooth
+//                                       brightness offset between the views barely moves it
 // and the smoothness diffusivity of the flow (total variation, Charbonnier-smoothed). The relax
 // passes then minimise the linearised energy around u0, so the data terms are only
 // re-linearised here (a warp per outer iteration).

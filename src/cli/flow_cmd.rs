@@ -75,7 +75,7 @@ pub struct FlowParamArgs {
     #[arg(long, default_value_t = FlowParams::default().variational_alpha)]
     pub flow_variational_alpha: f32,
     /// Weight of the gradient-constancy data term of the variational refinement against its
-    /// brightness term (0 = brightness constancy only); it tolerates lighting differences.
+    /// brightness term (0 = brightness constancy only); it tolerates smooth brightness offsets.
     #[arg(long, default_value_t = FlowParams::default().variational_gamma)]
     pub flow_variational_gamma: f32,
     /// Smallest eigenvalue of a window's structure tensor at which its confidence is halved

@@ -112,7 +112,7 @@ pub struct FlowParams {
     /// views of `flat` and `moving` more (0.6: −1.9 and −0.5 dB).
     pub variational_alpha: f32,
     /// Weight of the gradient-constancy data term (normalised by the Hessian's norm, so a
-    /// distance in pixels) against the brightness term. It lowers the AEPE on every scene and on
+    /// distance in pixels) against the brightness term. It lowers the AEPE on most scenes and on
     /// the real Motorcycle stereo pair, the more the larger it is (0.3: Motorcycle 1.286 →
     /// 1.184 px, at twice the size 2.663 → 2.435, `moving` 0.305 → 0.228), but it gains less
     /// where one image is resampled (blurred) relative to the other: at 0.3 a registered pair's
