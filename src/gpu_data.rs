@@ -79,6 +79,22 @@ pub struct VariationalParams {
 }
 const _: () = assert!(std::mem::size_of::<VariationalParams>() == 48);
 
+/// Keep in sync with `FlatParams` in shaders/shared/flat_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FlatParams {
+    pub width: u32,
+    pub height: u32,
+    /// Side of a square cell in pixels, and the cell grid.
+    pub cell: u32,
+    pub cells_w: u32,
+    pub cells_h: u32,
+    /// Pixels around a cell that must be flat too.
+    pub margin: u32,
+    pub _pad: [u32; 2],
+}
+const _: () = assert!(std::mem::size_of::<FlatParams>() == 32);
+
 /// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

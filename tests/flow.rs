@@ -4,7 +4,7 @@
 mod common;
 
 use closeup::eval::flow_errors;
-use closeup::flow::reference::{cpu_lk_level, cpu_variational};
+use closeup::flow::reference::{cpu_flat_prior, cpu_lk_level, cpu_variational};
 use closeup::flow::{FlowParams, Normalise, TrackStatus};
 use closeup::{FlowField, Image, Mask};
 
@@ -208,6 +208,84 @@ fn gpu_variational_refinement_matches_reference() {
         gamma_moved > 0.01,
         "the gradient term barely changed the flow: {gamma_moved} px"
     );
+}
+
+/// A constant background (its motion cannot be seen), a constant panel in front of it moving by
+/// 5 px and a textured panel by 7 px: whole-pixel shifts, so that A and B are exact.
+fn flat_panels(w: u32, h: u32) -> (Image, Image) {
+    let at = |x: f32, y: f32, t: f32| {
+        let (tx, ty) = (x - 7.0 * t, y);
+        if (0.55..0.85).contains(&(tx / w as f32)) && (0.2..0.7).contains(&(ty / h as f32)) {
+            return 0.2 + 0.6 * texture(tx, ty, 1.1);
+        }
+        let px = x - 5.0 * t;
+        if (0.15..0.45).contains(&(px / w as f32)) && (0.3..0.8).contains(&(y / h as f32)) {
+            return 0.3;
+        }
+        0.7
+    };
+    (
+        grey(w, h, |x, y| at(x, y, 0.0)),
+        grey(w, h, |x, y| at(x, y, 1.0)),
+    )
+}
+
+#[test]
+fn gpu_flat_prior_matches_reference() {
+    let r = common::renderer();
+    let (w, h) = (150, 110);
+    let (a, b) = flat_panels(w, h);
+    let params = |flat_prior| FlowParams {
+        normalise: Normalise::Off,
+        flat_prior,
+        ..FlowParams::default()
+    };
+    let without = r.flow(&a, &b, &params(false)).unwrap();
+    let with = r.flow(&a, &b, &params(true)).unwrap();
+    let reference = cpu_flat_prior(&a.luma(), w, h, &without.forward.vectors);
+    let max_err = max_component_difference(&with.forward.vectors, &reference);
+    assert!(
+        max_err <= 1e-4,
+        "GPU vs reference flat prior: max error {max_err} px"
+    );
+    let reference_back = cpu_flat_prior(&b.luma(), w, h, &without.backward.vectors);
+    let max_err = max_component_difference(&with.backward.vectors, &reference_back);
+    assert!(
+        max_err <= 1e-4,
+        "GPU vs reference flat prior B→A: max error {max_err} px"
+    );
+    // The prior changed the flow of the flat areas, so this is not the plain flow compared again.
+    let moved = max_component_difference(&without.forward.vectors, &reference);
+    assert!(moved > 0.5, "the prior barely changed the flow: {moved} px");
+}
+
+#[test]
+fn flat_prior_lowers_the_flow_error_of_flat_areas() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("flat", 320, 240).unwrap();
+    // As written to PNG: 8 bits make its faint areas exactly constant (in float they keep a
+    // texture of about ±1.5 levels).
+    let as_png = |img: &Image| {
+        let mut q = img.clone();
+        for p in &mut q.pixels {
+            for c in &mut p[..3] {
+                *c = closeup::io::quantise8(*c) as f32 / 255.0;
+            }
+        }
+        q
+    };
+    let (a, b) = (as_png(&scene.views[0]), as_png(&scene.views[4]));
+    let aepe = |flat_prior: bool| {
+        let params = FlowParams {
+            flat_prior,
+            ..FlowParams::default()
+        };
+        let out = r.flow(&a, &b, &params).unwrap();
+        flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01)).aepe
+    };
+    let (without, with) = (aepe(false), aepe(true));
+    eprintln!("flat 320x240 AEPE: prior off {without:.4} px, on {with:.4} px");
+    assert!(with < 0.6 * without, "{with} vs {without}");
 }
 
 #[test]

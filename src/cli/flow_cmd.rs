@@ -82,6 +82,17 @@ pub struct FlowParamArgs {
     /// (0 = textureless windows count as much as textured ones).
     #[arg(long, default_value_t = FlowParams::default().texture_threshold)]
     pub flow_texture_threshold: f32,
+    /// Areas of exactly constant colour (no motion to measure) take the smallest flow of the
+    /// textured surround they touch, their farthest neighbour (`farthest`), or keep what the
+    /// smoothing carried in from their edges (`off`).
+    #[arg(long, value_enum, default_value_t = FlatPriorArg::Farthest)]
+    pub flow_flat_prior: FlatPriorArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FlatPriorArg {
+    Farthest,
+    Off,
 }
 
 /// `auto` (`None`) or a weight in [0, 1]; a type of its own because clap reads an `Option`
@@ -123,6 +134,7 @@ impl FlowParamArgs {
             variational_alpha: self.flow_variational_alpha,
             variational_gamma: self.flow_variational_gamma,
             texture_threshold: self.flow_texture_threshold,
+            flat_prior: self.flow_flat_prior == FlatPriorArg::Farthest,
             ..FlowParams::default()
         }
     }

@@ -2,7 +2,8 @@
 //! level, the same arithmetic as flow_gradients, flow_window_blur, flow_residual and flow_solve
 //! (border clamp, no observation where the target leaves the image, normalised Gaussian window,
 //! the solve's brightness-offset compensation, regularised solve, step clamp), and the variational
-//! refinement of flow_variational_prepare, flow_variational_links and flow_variational_relax.
+//! refinement of flow_variational_prepare, flow_variational_links and flow_variational_relax,
+//! and the flat-area prior.
 
 use super::{
     FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,
@@ -277,4 +278,77 @@ pub fn cpu_variational(
         }
     }
     flow
+}
+
+/// The flat-area prior of flow_flat_cells, flow_flat_spread and flow_flat_apply on a
+/// full-resolution `flow` (A's grid) with A's luma as the flow saw it: the same cells, sweeps,
+/// tie rule and order of summation.
+pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f32; 2]> {
+    let g = super::flat_grid(w, h);
+    let (cw, ch, cell, margin) = (g.cells_w, g.cells_h, g.cell, g.margin);
+    let at = |x: u32, y: u32| (y * w + x) as usize;
+    let mut flat = vec![false; (cw * ch) as usize];
+    let mut mean = vec![[0.0f32; 2]; (cw * ch) as usize];
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let (x0, y0) = (cx * cell, cy * cell);
+            let (x1, y1) = ((x0 + cell).min(w), (y0 + cell).min(h));
+            let first = luma[at(x0, y0)];
+            let (ex0, ey0) = (x0.saturating_sub(margin), y0.saturating_sub(margin));
+            let (ex1, ey1) = ((x1 + margin).min(w), (y1 + margin).min(h));
+            let c = (cy * cw + cx) as usize;
+            flat[c] = (ey0..ey1).all(|y| (ex0..ex1).all(|x| luma[at(x, y)] == first));
+            let mut sum = [0.0f32; 2];
+            for y in y0..y1 {
+                let mut row = [0.0f32; 2];
+                for x in x0..x1 {
+                    row[0] += flow[at(x, y)][0];
+                    row[1] += flow[at(x, y)][1];
+                }
+                sum[0] += row[0];
+                sum[1] += row[1];
+            }
+            let n = ((x1 - x0) * (y1 - y0)) as f32;
+            mean[c] = [sum[0] / n, sum[1] / n];
+        }
+    }
+    let mut state: Vec<Option<[f32; 2]>> = vec![None; (cw * ch) as usize];
+    let norm = |v: [f32; 2]| v[0] * v[0] + v[1] * v[1];
+    let sweep = |cells: &mut dyn Iterator<Item = usize>, state: &mut [Option<[f32; 2]>]| {
+        let mut carry: Option<[f32; 2]> = None;
+        for c in cells {
+            if !flat[c] {
+                carry = Some(mean[c]);
+                continue;
+            }
+            if let Some(v) = carry {
+                if state[c].is_none_or(|s| norm(v) < norm(s)) {
+                    state[c] = Some(v);
+                }
+            }
+            carry = state[c];
+        }
+    };
+    for _ in 0..super::FLAT_SPREAD_ROUNDS {
+        for y in 0..ch {
+            let row = |x: u32| (y * cw + x) as usize;
+            sweep(&mut (0..cw).map(row), &mut state);
+            sweep(&mut (0..cw).rev().map(row), &mut state);
+        }
+        for x in 0..cw {
+            let column = |y: u32| (y * cw + x) as usize;
+            sweep(&mut (0..ch).map(column), &mut state);
+            sweep(&mut (0..ch).rev().map(column), &mut state);
+        }
+    }
+    let mut out = flow.to_vec();
+    for y in 0..h {
+        for x in 0..w {
+            let c = ((y / cell) * cw + x / cell) as usize;
+            if let (true, Some(v)) = (flat[c], state[c]) {
+                out[at(x, y)] = v;
+            }
+        }
+    }
+    out
 }

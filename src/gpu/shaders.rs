@@ -44,6 +44,18 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("flow_fill", include_str!("../../shaders/flow_fill.wgsl")),
     (
+        "flow_flat_cells",
+        include_str!("../../shaders/flow_flat_cells.wgsl"),
+    ),
+    (
+        "flow_flat_spread",
+        include_str!("../../shaders/flow_flat_spread.wgsl"),
+    ),
+    (
+        "flow_flat_apply",
+        include_str!("../../shaders/flow_flat_apply.wgsl"),
+    ),
+    (
         "flow_variational_prepare",
         include_str!("../../shaders/flow_variational_prepare.wgsl"),
     ),
@@ -155,6 +167,10 @@ pub const SHARED: &[(&str, &str)] = &[
     (
         "variational_params",
         include_str!("../../shaders/shared/variational_params.wgsl"),
+    ),
+    (
+        "flat_params",
+        include_str!("../../shaders/shared/flat_params.wgsl"),
     ),
     (
         "view_params",

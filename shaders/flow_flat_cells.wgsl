@@ -1,0 +1,49 @@
+// Flat-area prior, step 1 of 3: per cell, whether the image is exactly constant over the cell
+// and a margin around it (no texture: the flow there carries no evidence of its own), and the
+// mean flow of the cell (what a textured cell offers its flat neighbours).
+#import flat_params
+
+@group(0) @binding(0) var<uniform> params: FlatParams;
+@group(0) @binding(1) var<storage, read> luma: array<f32>;
+@group(0) @binding(2) var<storage, read> flow: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read_write> cells: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> state: array<vec4<f32>>;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= params.cells_w || id.y >= params.cells_h {
+        return;
+    }
+    let x0 = id.x * params.cell;
+    let y0 = id.y * params.cell;
+    let x1 = min(x0 + params.cell, params.width);
+    let y1 = min(y0 + params.cell, params.height);
+    // Exact equality: the luma is normalised by an affine map, which keeps equal values equal,
+    // and any variation at all is texture the LK and the refinement can use.
+    let first = luma[y0 * params.width + x0];
+    var flat = true;
+    let ey0 = select(0u, y0 - params.margin, y0 >= params.margin);
+    let ex0 = select(0u, x0 - params.margin, x0 >= params.margin);
+    let ey1 = min(y1 + params.margin, params.height);
+    let ex1 = min(x1 + params.margin, params.width);
+    for (var y = ey0; y < ey1 && flat; y++) {
+        for (var x = ex0; x < ex1; x++) {
+            if luma[y * params.width + x] != first {
+                flat = false;
+                break;
+            }
+        }
+    }
+    var sum = vec2<f32>(0.0);
+    for (var y = y0; y < y1; y++) {
+        var row = vec2<f32>(0.0);
+        for (var x = x0; x < x1; x++) {
+            row += flow[y * params.width + x];
+        }
+        sum += row;
+    }
+    let mean = sum / f32((x1 - x0) * (y1 - y0));
+    let c = id.y * params.cells_w + id.x;
+    cells[c] = vec4<f32>(select(0.0, 1.0, flat), mean, 0.0);
+    state[c] = vec4<f32>(0.0);
+}
