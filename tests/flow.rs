@@ -306,6 +306,35 @@ fn gradient_constancy_lowers_the_flow_error_of_a_scene() {
 }
 
 #[test]
+fn occlusion_mask_marks_occlusions_not_weak_texture() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("layers", 320, 240).unwrap();
+    let out = r
+        .flow(&scene.views[0], &scene.views[4], &FlowParams::default())
+        .unwrap();
+    let (precision, recall) =
+        closeup::eval::mask_precision_recall(&out.occlusion_forward, &scene.occ_01);
+    // The mask the confidence alone would give (it carries a texture factor too).
+    let by_confidence = Mask {
+        width: 320,
+        height: 240,
+        values: out
+            .confidence_forward
+            .iter()
+            .map(|&c| c < closeup::flow::OCCLUDED_BELOW)
+            .collect(),
+    };
+    let (p_conf, r_conf) = closeup::eval::mask_precision_recall(&by_confidence, &scene.occ_01);
+    eprintln!(
+        "layers 320x240 occlusion: precision {precision:.3}, recall {recall:.3} \
+         (confidence below 1/e: {p_conf:.3}, {r_conf:.3})"
+    );
+    assert!(precision > 0.6, "precision {precision}");
+    assert!(recall > 0.4, "recall {recall}");
+    assert!(precision > 2.0 * p_conf, "{precision} vs {p_conf}");
+}
+
+#[test]
 fn two_layer_scene_accuracy_floor() {
     let r = common::renderer();
     let (a, b, gt, occ) = two_layers(160, 120);

@@ -229,8 +229,10 @@ impl FlowParams {
     }
 }
 
-/// Both flows, their confidences (row-major, in [0, 1]) and occlusion masks (`true` = failed the
-/// forward–backward check or leaves the image), and per-pass GPU times where available.
+/// Both flows, their confidences (row-major, in [0, 1]; the forward–backward agreement times a
+/// texture factor) and occlusion masks (`true` = the final flows fail the forward–backward check,
+/// error above [`FlowParams::fb_threshold`], or the match leaves the image; texture plays no part),
+/// and per-pass GPU times where available.
 #[derive(Clone, Debug)]
 pub struct FlowOutput {
     pub forward: FlowField,
@@ -1320,7 +1322,7 @@ impl Renderer {
         };
         let mut host = passes.host.lock().unwrap_or_else(|p| p.into_inner());
         if host.as_ref().map(|h| h.size) != Some((width, height)) {
-            *host = Some(HostIo::new(gpu, width, height));
+            *host = Some(HostIo::new(gpu, &passes.fb_check, width, height));
         }
         let io = host.as_mut().expect("just made");
         gpu.queue
@@ -1350,6 +1352,29 @@ impl Renderer {
             Some(&mut io.timer),
             &targets,
         )?;
+        // The confidence is scaled by texture as well (a flat area's two directions agree on a
+        // wrong answer), so below 1/e it marks weak texture as much as occlusion: the masks
+        // come from the plain forward–backward error of the final flows instead.
+        let check = FlowLevelParams {
+            width,
+            height,
+            fb_threshold: params.fb_threshold,
+            count: 0,
+            ..Default::default()
+        };
+        gpu.queue
+            .write_buffer(&io.consistency_params, 0, bytemuck::bytes_of(&check));
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("flow occlusion check"),
+                timestamp_writes: io.timer.pass_writes("flow occlusion check"),
+            });
+            pass.set_pipeline(&passes.fb_check);
+            for bind in &io.consistency_binds {
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(groups(width, 8), groups(height, 8), 1);
+            }
+        }
         io.timer.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
         // The results first: their readback is what fails on a GPU error (the timer's only warns).
@@ -1363,14 +1388,21 @@ impl Renderer {
         };
         let confidence_forward = read_conf(0)?;
         let confidence_backward = read_conf(1)?;
-        let occlusion = |c: &[f32]| Mask {
-            width,
-            height,
-            values: c.iter().map(|&v| v < OCCLUDED_BELOW).collect(),
+        let occlusion = |d: usize| -> Result<Mask> {
+            let c: Vec<f32> = gpu.read_buffer(&io.consistency[d])?;
+            Ok(Mask {
+                width,
+                height,
+                values: c
+                    .iter()
+                    .take(width as usize * height as usize)
+                    .map(|&v| v < OCCLUDED_BELOW)
+                    .collect(),
+            })
         };
         Ok(FlowOutput {
-            occlusion_forward: occlusion(&confidence_forward),
-            occlusion_backward: occlusion(&confidence_backward),
+            occlusion_forward: occlusion(0)?,
+            occlusion_backward: occlusion(1)?,
             forward,
             backward,
             confidence_forward,
@@ -1386,26 +1418,56 @@ struct HostIo {
     luma: [wgpu::Buffer; 2],
     flow: [wgpu::Buffer; 2],
     confidence: [wgpu::Buffer; 2],
+    /// The occlusion masks' own forward–backward check of the final flows, without the texture
+    /// factor the confidence carries: exp(−(e/threshold)²), 0 where the match leaves the image.
+    consistency: [wgpu::Buffer; 2],
+    consistency_params: wgpu::Buffer,
+    consistency_binds: [wgpu::BindGroup; 2],
     timer: Timer,
 }
 
 impl HostIo {
-    fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
+    fn new(gpu: &Gpu, fb_check: &wgpu::ComputePipeline, width: u32, height: u32) -> Self {
         let n = width as u64 * height as u64;
+        let flow = [
+            gpu.storage_buffer("flow forward", n * 8),
+            gpu.storage_buffer("flow backward", n * 8),
+        ];
+        let consistency = [
+            gpu.storage_buffer("flow consistency forward", n * 4),
+            gpu.storage_buffer("flow consistency backward", n * 4),
+        ];
+        let consistency_params =
+            gpu.uniform_buffer("flow consistency params", &FlowLevelParams::default());
+        // The check reads no structure tensor without its texture factor, but binds one.
+        let no_tensor = gpu.storage_buffer("flow consistency no tensor", 16);
+        let consistency_binds = [0, 1].map(|d| {
+            gpu.bind_buffers(
+                &format!("flow consistency {d}"),
+                fb_check,
+                &[
+                    &consistency_params,
+                    &flow[d],
+                    &flow[1 - d],
+                    &consistency[d],
+                    &no_tensor,
+                ],
+            )
+        });
         Self {
             size: (width, height),
             luma: [
                 gpu.storage_buffer("flow luma A", n * 4),
                 gpu.storage_buffer("flow luma B", n * 4),
             ],
-            flow: [
-                gpu.storage_buffer("flow forward", n * 8),
-                gpu.storage_buffer("flow backward", n * 8),
-            ],
+            flow,
             confidence: [
                 gpu.storage_buffer("flow confidence forward", n * 4),
                 gpu.storage_buffer("flow confidence backward", n * 4),
             ],
+            consistency,
+            consistency_params,
+            consistency_binds,
             timer: Timer::new(gpu, 512),
         }
     }
