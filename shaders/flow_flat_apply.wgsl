@@ -18,10 +18,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if cells[c].x == 0.0 || s.z == 0.0 {
         return;
     }
-    let x0 = id.x * params.cell;
-    let y0 = id.y * params.cell;
-    let x1 = min(x0 + params.cell, params.width);
-    let y1 = min(y0 + params.cell, params.height);
+    let rect = cell_rect(params, id.x, id.y);
+    let x0 = rect.x;
+    let y0 = rect.y;
+    let x1 = rect.z;
+    let y1 = rect.w;
     for (var y = y0; y < y1; y++) {
         for (var x = x0; x < x1; x++) {
             flow[y * params.width + x] = s.xy;

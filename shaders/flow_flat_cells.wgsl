@@ -14,10 +14,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.cells_w || id.y >= params.cells_h {
         return;
     }
-    let x0 = id.x * params.cell;
-    let y0 = id.y * params.cell;
-    let x1 = min(x0 + params.cell, params.width);
-    let y1 = min(y0 + params.cell, params.height);
+    let rect = cell_rect(params, id.x, id.y);
+    let x0 = rect.x;
+    let y0 = rect.y;
+    let x1 = rect.z;
+    let y1 = rect.w;
     // Exact equality: the luma is normalised by an affine map, which keeps equal values equal,
     // and any variation at all is texture the LK and the refinement can use.
     let first = luma[y0 * params.width + x0];

@@ -14,5 +14,15 @@ struct FlatParams {
     _pad1: u32,
 }
 
+// The pixels of cell (cx, cy): x in [x0, x1), y in [y0, y1), as (x0, y0, x1, y1); the last row
+// and column of cells may be cut by the image.
+fn cell_rect(params: FlatParams, cx: u32, cy: u32) -> vec4<u32> {
+    let x0 = cx * params.cell;
+    let y0 = cy * params.cell;
+    let x1 = min(x0 + params.cell, params.width);
+    let y1 = min(y0 + params.cell, params.height);
+    return vec4<u32>(x0, y0, x1, y1);
+}
+
 // Cell records: `cells[c]` = (1 if flat else 0, mean flow of the cell, 0); `state[c]` = (the
 // flow the flat cell takes, 1 once it has one, 0).
