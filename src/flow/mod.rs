@@ -131,7 +131,7 @@ pub struct FlowParams {
     /// the edges around such an area move with the nearer side, so the area takes the smallest
     /// flow among the textured cells it touches (its farthest surround) instead of whatever the
     /// smoothing carried in from its edges. On `flat` (70 % of its cells exactly constant) the
-    /// A→B AEPE falls from 3.93 to 1.33 px and the close-ups rise 25.6 → 30.9 dB; scenes and
+    /// A→B AEPE falls from 3.93 to 1.31 px and the close-ups rise 25.6 → 31.4 dB; scenes and
     /// photographs without such areas are unchanged. It assumes smaller displacement means
     /// farther, as between two views of a still scene (after registration) or from a still
     /// camera; a panning camera breaks that, but only inside areas whose motion no estimator
@@ -414,8 +414,8 @@ struct FlowResources {
     dirs: [Direction; 2],
     /// Per-block sums of the exposure normalisation, one buffer per image.
     partials: [wgpu::Buffer; 2],
-    /// The flat-area prior's parameters (written once: they depend on the size only) and cell
-    /// grid.
+    /// The flat-area prior's cell grid (also its uniform, written at allocation: it depends on
+    /// the size only).
     flat_grid: FlatParams,
 }
 
@@ -1188,9 +1188,9 @@ fn effective_finest(params: &FlowParams, width: u32, height: u32, min_side: u32)
 /// the coarser levels had been worse on every scene.
 const VARIATIONAL_MIN_SIDE: u32 = 40;
 
-/// Row-then-column sweep pairs of the flat-area prior: a flat cell gets its surround's flow if a
-/// path with at most twice this many turns joins them through flat cells (on `flat` two rounds
-/// already give what unlimited propagation gives).
+/// Row-then-column sweep pairs of the flat-area prior: a flat cell gets a textured cell's flow
+/// if a path through flat cells of at most twice this many straight runs, rows and columns in
+/// turn, joins them (on `flat` two rounds already give what unlimited propagation gives).
 pub(crate) const FLAT_SPREAD_ROUNDS: u32 = 4;
 /// Pixels around a cell that must be flat too: a cell within this of an edge is a seed, whose
 /// mean flow is the edge's rather than the flat side's.
