@@ -94,8 +94,8 @@ pub struct RegisterParams {
     pub identity_px: f64,
     /// Focal length in pixels for the rotation model. `None`: searched from half to twice
     /// [`default_focal`], keeping the default unless another value explains the matches clearly
-    /// better (see [`focal_min_chi2`](Self::focal_min_chi2) and
-    /// [`ransac_pose_focal`](super::essential::ransac_pose_focal)).
+    /// better (see [`Self::focal_min_chi2`] and
+    /// [`ransac_pose_focal`]).
     pub focal_px: Option<f64>,
     /// The focal search leaves the default unless its cost (px²) falls by at least this many
     /// times the noise variance of the matches (a χ²₁ quantile; 10.8 is its 99.9 % point).

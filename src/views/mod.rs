@@ -12,7 +12,7 @@
 //! fills the disocclusions. Integer atomics only, so the output is bit-identical run to run.
 //!
 //! The GPU-resident core is [`ViewPasses::record`]; [`Renderer::views_from_flow`] and
-//! [`Renderer::interpolate`] are host-side conveniences over it.
+//! [`Renderer::interpolate_resident`] are host-side conveniences over it.
 
 pub mod reference;
 

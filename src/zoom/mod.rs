@@ -256,8 +256,8 @@ pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
 
 /// Thresholds between depth layers from the parallax histogram: the deepest point between each
 /// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
-/// `min_fraction` of the pixels and the valley is below [`VALLEY_DEPTH`] of the lower peak. At most
-/// [`MAX_THRESHOLDS`] (the deepest valleys), ascending.
+/// `min_fraction` of the pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak.
+/// At most `MAX_THRESHOLDS` (8; the deepest valleys), ascending.
 pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
     let k = counts.len();
     let total: f64 = counts.iter().map(|&c| c as f64).sum();
