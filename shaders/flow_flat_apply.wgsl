@@ -19,12 +19,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let rect = cell_rect(params, id.x, id.y);
-    let x0 = rect.x;
-    let y0 = rect.y;
-    let x1 = rect.z;
-    let y1 = rect.w;
-    for (var y = y0; y < y1; y++) {
-        for (var x = x0; x < x1; x++) {
+    for (var y = rect.y; y < rect.w; y++) {
+        for (var x = rect.x; x < rect.z; x++) {
             flow[y * params.width + x] = s.xy;
         }
     }

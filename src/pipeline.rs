@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::flow::{FlowOutput, FlowParams};
 use crate::sequence::{Interpolated, PairInterpolator};
 use crate::views::ViewParams;
-use crate::{FlowField, Image, Mask, Renderer};
+use crate::{FlowField, Image, Renderer};
 
 /// Options of the whole pipeline.
 #[derive(Clone, Debug, Default)]
@@ -113,15 +113,8 @@ impl Renderer {
         // Pairs whose flow checks out and is textured: weak-texture pixels (a confidence below
         // 1/e without an occlusion) are left out too, which measured better on `exposure` than
         // the occlusion mask alone (close-up at 160×120 30.38 against 29.24 dB).
-        let unreliable = Mask {
-            width: a.width,
-            height: a.height,
-            values: first
-                .confidence_forward
-                .iter()
-                .map(|&c| c < crate::flow::OCCLUDED_BELOW)
-                .collect(),
-        };
+        let unreliable =
+            crate::flow::mask_below_threshold(&first.confidence_forward, a.width, a.height);
         let joint = self.colour_joint_histograms(a, b, &first.forward, &unreliable)?;
         let pixels = a.width as u64 * a.height as u64;
         match crate::align::colour_refine::refined_luts(

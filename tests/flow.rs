@@ -259,6 +259,19 @@ fn gpu_flat_prior_matches_reference() {
     assert!(moved > 0.5, "the prior barely changed the flow: {moved} px");
 }
 
+/// A→B AEPE of `a`, `b` (a scene's views 0 and 1, possibly altered) on the scene's non-occluded
+/// pixels.
+fn forward_aepe(
+    r: &closeup::Renderer,
+    a: &Image,
+    b: &Image,
+    scene: &closeup::scene::RenderedScene,
+    params: &FlowParams,
+) -> f64 {
+    let out = r.flow(a, b, params).unwrap();
+    flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01)).aepe
+}
+
 #[test]
 fn flat_prior_lowers_the_flow_error_of_flat_areas() {
     let r = common::renderer();
@@ -275,13 +288,12 @@ fn flat_prior_lowers_the_flow_error_of_flat_areas() {
         q
     };
     let (a, b) = (as_png(&scene.views[0]), as_png(&scene.views[4]));
-    let aepe = |flat_prior: bool| {
+    let aepe = |flat_prior| {
         let params = FlowParams {
             flat_prior,
             ..FlowParams::default()
         };
-        let out = r.flow(&a, &b, &params).unwrap();
-        flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01)).aepe
+        forward_aepe(r, &a, &b, &scene, &params)
     };
     let (without, with) = (aepe(false), aepe(true));
     eprintln!("flat 320x240 AEPE: prior off {without:.4} px, on {with:.4} px");
@@ -292,13 +304,12 @@ fn flat_prior_lowers_the_flow_error_of_flat_areas() {
 fn gradient_constancy_lowers_the_flow_error_of_a_scene() {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("layers", 320, 240).unwrap();
-    let aepe = |variational_gamma: f32| {
+    let aepe = |variational_gamma| {
         let params = FlowParams {
             variational_gamma,
             ..FlowParams::default()
         };
-        let out = r.flow(&scene.views[0], &scene.views[4], &params).unwrap();
-        flow_errors(&out.forward, &scene.flow_01, Some(&scene.occ_01)).aepe
+        forward_aepe(r, &scene.views[0], &scene.views[4], &scene, &params)
     };
     let (without, with) = (aepe(0.0), aepe(0.3));
     eprintln!("layers 320x240 AEPE: gamma 0 {without:.4} px, gamma 0.3 {with:.4} px");
@@ -315,15 +326,7 @@ fn occlusion_mask_marks_occlusions_not_weak_texture() {
     let (precision, recall) =
         closeup::eval::mask_precision_recall(&out.occlusion_forward, &scene.occ_01);
     // The mask the confidence alone would give (it carries a texture factor too).
-    let by_confidence = Mask {
-        width: 320,
-        height: 240,
-        values: out
-            .confidence_forward
-            .iter()
-            .map(|&c| c < closeup::flow::OCCLUDED_BELOW)
-            .collect(),
-    };
+    let by_confidence = closeup::flow::mask_below_threshold(&out.confidence_forward, 320, 240);
     let (p_conf, r_conf) = closeup::eval::mask_precision_recall(&by_confidence, &scene.occ_01);
     eprintln!(
         "layers 320x240 occlusion: precision {precision:.3}, recall {recall:.3} \

@@ -1390,15 +1390,7 @@ impl Renderer {
         let confidence_backward = read_conf(1)?;
         let occlusion = |d: usize| -> Result<Mask> {
             let c: Vec<f32> = gpu.read_buffer(&io.consistency[d])?;
-            Ok(Mask {
-                width,
-                height,
-                values: c
-                    .iter()
-                    .take(width as usize * height as usize)
-                    .map(|&v| v < OCCLUDED_BELOW)
-                    .collect(),
-            })
+            Ok(mask_below_threshold(&c, width, height))
         };
         Ok(FlowOutput {
             occlusion_forward: occlusion(0)?,
@@ -1475,6 +1467,20 @@ impl HostIo {
 
 /// Confidence exp(−(e/threshold)²) below 1/e means e > threshold: the pixel counts occluded.
 pub const OCCLUDED_BELOW: f32 = 0.367_879_44;
+
+/// `true` where a per-pixel check value (a confidence, or the plain forward–backward agreement)
+/// is below [`OCCLUDED_BELOW`].
+pub fn mask_below_threshold(values: &[f32], width: u32, height: u32) -> Mask {
+    Mask {
+        width,
+        height,
+        values: values
+            .iter()
+            .take(width as usize * height as usize)
+            .map(|&v| v < OCCLUDED_BELOW)
+            .collect(),
+    }
+}
 
 /// Largest change of the colour correction (LUT value − input, in [0, 1] units) below which the
 /// views count as equally exposed, and the further change over which the automatic
