@@ -95,6 +95,29 @@ pub struct FlatParams {
 }
 const _: () = assert!(std::mem::size_of::<FlatParams>() == 32);
 
+/// Keep in sync with `EpipolarParams` in shaders/shared/epipolar_params.wgsl (field meanings
+/// there) and with `flow::reference::cpu_epipolar`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct EpipolarParams {
+    pub width: u32,
+    pub height: u32,
+    pub segments_x: u32,
+    pub segments: u32,
+    pub min_flow: f32,
+    pub scale_px: f32,
+    pub consistent_px: f32,
+    pub min_consistent: f32,
+    pub min_perp: f32,
+    pub min_coherence: f32,
+    pub min_tensor: f32,
+    pub min_alignment: f32,
+    pub max_move: f32,
+    pub min_moving_share: f32,
+    pub _pad: [u32; 2],
+}
+const _: () = assert!(std::mem::size_of::<EpipolarParams>() == 64);
+
 /// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

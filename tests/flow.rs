@@ -4,7 +4,7 @@
 mod common;
 
 use closeup::eval::flow_errors;
-use closeup::flow::reference::{cpu_flat_prior, cpu_lk_level, cpu_variational};
+use closeup::flow::reference::{cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_variational};
 use closeup::flow::{FlowParams, Normalise, TrackStatus};
 use closeup::{FlowField, Image, Mask};
 
@@ -235,9 +235,12 @@ fn gpu_flat_prior_matches_reference() {
     let r = common::renderer();
     let (w, h) = (150, 110);
     let (a, b) = flat_panels(w, h);
+    // The epipolar correction runs after the prior; off here, so that the GPU's prior alone is
+    // compared.
     let params = |flat_prior| FlowParams {
         normalise: Normalise::Off,
         flat_prior,
+        epipolar: false,
         ..FlowParams::default()
     };
     let without = r.flow(&a, &b, &params(false)).unwrap();
@@ -373,8 +376,9 @@ fn two_layer_scene_accuracy_floor() {
 /// Those pixels have nothing to match; their flow must stay that of the surface they belong to
 /// (what a view at t splats them by), not run away from the border: matched against the
 /// replicated border column, LK used to push them out by 40–120 px. Measured at 160×120: mean
-/// error 1.84 px, worst 7.1 (before: 8.3 and 46). They freeze where their window leaves the
-/// frame and the fill brings the inner flow only a few pixels out, hence the loose bounds.
+/// error 1.33 px, worst 4.7 (1.84 and 7.1 without the epipolar correction; before the border
+/// handling 8.3 and 46). They freeze where their window leaves the frame and the fill brings the
+/// inner flow only a few pixels out, hence the loose bounds.
 #[test]
 fn pixels_leaving_the_frame_keep_their_surface_flow() {
     let r = common::renderer();
@@ -614,4 +618,132 @@ fn flow_tolerates_a_lighting_ramp() {
         e.aepe
     );
     assert!(e.aepe < 0.5, "AEPE {}", e.aepe);
+}
+
+#[test]
+fn gpu_epipolar_correction_matches_reference() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let params = |epipolar| FlowParams {
+        normalise: Normalise::Off,
+        epipolar,
+        ..FlowParams::default()
+    };
+    let without = r.flow(a, b, &params(false)).unwrap();
+    let with = r.flow(a, b, &params(true)).unwrap();
+    let (w, h) = (a.width, a.height);
+    for (label, luma, before, after) in [
+        ("A→B", a.luma(), &without.forward, &with.forward),
+        ("B→A", b.luma(), &without.backward, &with.backward),
+    ] {
+        let (reference, epipole) = cpu_epipolar(&luma, w, h, &before.vectors);
+        let epipole = epipole.expect("the scene moves");
+        assert!(
+            epipole.consistent > 0.8,
+            "{label}: a rigid scene's share of consistent vectors is {}",
+            epipole.consistent
+        );
+        // A vector at one of the thresholds may fall either side (f32 tree sums on the GPU,
+        // f64 in the reference): a few pixels may differ, the rest agree to rounding.
+        let differ = after
+            .vectors
+            .iter()
+            .zip(&reference)
+            .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 1e-3)
+            .count();
+        assert!(
+            differ as f64 <= 0.002 * reference.len() as f64,
+            "{label}: {differ} of {} vectors differ from the reference",
+            reference.len()
+        );
+        let moved = before
+            .vectors
+            .iter()
+            .zip(&reference)
+            .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 0.1)
+            .count();
+        assert!(
+            moved as f64 >= 0.01 * reference.len() as f64,
+            "{label}: the correction moved only {moved} vectors"
+        );
+    }
+}
+
+#[test]
+fn epipolar_correction_recovers_the_motion_along_thin_structures() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let truth = &scene.flow_01;
+    // The wires and poles: pixels visible in both views (geometrically: the scene's occlusion
+    // mask also marks the mixed pixels of 1 px wires) moving more than 2 px beyond the
+    // background (the median motion).
+    let mut speeds: Vec<f32> = truth.vectors.iter().map(|v| v[0].hypot(v[1])).collect();
+    speeds.sort_by(f32::total_cmp);
+    let background = speeds[speeds.len() / 2];
+    let near: Vec<bool> = truth
+        .vectors
+        .iter()
+        .zip(&scene.geometric_occ_01.values)
+        .map(|(v, &occluded)| !occluded && v[0].hypot(v[1]) > background + 2.0)
+        .collect();
+    let errors = |epipolar| {
+        let out = r
+            .flow(
+                a,
+                b,
+                &FlowParams {
+                    epipolar,
+                    ..FlowParams::default()
+                },
+            )
+            .unwrap();
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for ((e, t), &n) in out.forward.vectors.iter().zip(&truth.vectors).zip(&near) {
+            if n {
+                sum += ((e[0] - t[0]) as f64).hypot((e[1] - t[1]) as f64);
+                count += 1;
+            }
+        }
+        let all = flow_errors(&out.forward, truth, Some(&scene.geometric_occ_01)).aepe;
+        (sum / count.max(1) as f64, all, count)
+    };
+    let (near_off, all_off, count) = errors(false);
+    let (near_on, all_on, _) = errors(true);
+    eprintln!(
+        "thin 320x240: AEPE of {count} near pixels {near_off:.3} -> {near_on:.3} px, \
+         of all visible {all_off:.4} -> {all_on:.4} px"
+    );
+    assert!(count > 500, "only {count} near pixels");
+    assert!(
+        near_on < 0.8 * near_off,
+        "near structures: {near_off} -> {near_on} px"
+    );
+    assert!(
+        all_on < all_off,
+        "all visible pixels: {all_off} -> {all_on} px"
+    );
+}
+
+#[test]
+fn epipolar_correction_leaves_independent_motion_alone() {
+    let r = common::renderer();
+    // Two layers moving apart: no single epipole explains them, so the flow stays as it was.
+    let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let flow = |epipolar| {
+        r.flow(
+            a,
+            b,
+            &FlowParams {
+                epipolar,
+                ..FlowParams::default()
+            },
+        )
+        .unwrap()
+    };
+    let (off, on) = (flow(false), flow(true));
+    assert_eq!(off.forward.vectors, on.forward.vectors);
+    assert_eq!(off.backward.vectors, on.backward.vectors);
 }

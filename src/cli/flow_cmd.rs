@@ -87,6 +87,17 @@ pub struct FlowParamArgs {
     /// smoothing carried in from their edges (`off`).
     #[arg(long, value_enum, default_value_t = FlatPriorArg::Farthest)]
     pub flow_flat_prior: FlatPriorArg,
+    /// Aperture correction of rigid pairs: vectors on edges and thin lines move along their
+    /// structure onto the epipolar line where the flow field is that of a rigid scene (`rigid`),
+    /// or keep the motion along the structure that the smoothing gave them (`off`).
+    #[arg(long, value_enum, default_value_t = EpipolarArg::Rigid)]
+    pub flow_epipolar: EpipolarArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum EpipolarArg {
+    Rigid,
+    Off,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -135,6 +146,7 @@ impl FlowParamArgs {
             variational_gamma: self.flow_variational_gamma,
             texture_threshold: self.flow_texture_threshold,
             flat_prior: self.flow_flat_prior == FlatPriorArg::Farthest,
+            epipolar: self.flow_epipolar == EpipolarArg::Rigid,
             ..FlowParams::default()
         }
     }

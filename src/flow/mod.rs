@@ -14,7 +14,9 @@
 //! variation, confident vectors held near their LK value; red–black sweeps) adds the per-pixel
 //! detail that the windows average away. One edge-aware (luma-guided, confidence-weighted)
 //! upsampling pass brings flow and confidence to full resolution, and the flat-area prior gives
-//! exactly constant areas their farthest surround's flow ([`FlowParams::flat_prior`]). Window
+//! exactly constant areas their farthest surround's flow ([`FlowParams::flat_prior`]); where the
+//! pair is rigid, vectors on edges and thin lines move along their structure onto their epipolar
+//! line ([`FlowParams::epipolar`]). Window
 //! sums, fill and upsampling produce four pixels per
 //! invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
 //! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
@@ -27,7 +29,7 @@ use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
-use crate::gpu_data::{FlatParams, FlowLevelParams, VariationalParams};
+use crate::gpu_data::{EpipolarParams, FlatParams, FlowLevelParams, VariationalParams};
 use crate::passes::pyramid::{level_sizes, Pyramid};
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image, Mask};
@@ -137,6 +139,18 @@ pub struct FlowParams {
     /// camera; a panning camera breaks that, but only inside areas whose motion no estimator
     /// can observe.
     pub flat_prior: bool,
+    /// Aperture correction of rigid pairs, applied to the final flow after the flat prior:
+    /// along an edge or a thin line the estimate measures only the motion across the structure
+    /// and takes the motion along it from the surroundings (on `thin` its near-horizontal
+    /// wires kept the background's motion, 5 px off their own). Where the flow field is that of
+    /// a rigid scene (the lines of its vectors meet in one epipole, and at least 60 % of the
+    /// samples lie within 0.25 px of theirs), vectors at least 0.15 px off their epipolar line
+    /// on a coherent structure move along it onto the line. At 640×480: `thin` AEPE 0.043 →
+    /// 0.029 px, views 36.00 → 36.42 dB, close-ups 23.05 → 25.34; `floor` AEPE 0.189 → 0.119
+    /// (close-ups and views within 0.02 dB); Motorcycle 1.262 → 1.209 px. Pairs with
+    /// independent motion or little of it (`moving` at 640×480, the Big Buck Bunny clip) fail
+    /// the test and keep their flow.
+    pub epipolar: bool,
 }
 
 impl Default for FlowParams {
@@ -168,6 +182,7 @@ impl Default for FlowParams {
             texture_threshold: 2e-5,
             normalise: Normalise::MeanStd,
             flat_prior: true,
+            epipolar: true,
         }
     }
 }
@@ -271,6 +286,10 @@ pub struct FlowPasses {
     flat_rows: wgpu::ComputePipeline,
     flat_columns: wgpu::ComputePipeline,
     flat_apply: wgpu::ComputePipeline,
+    epipole_reset: wgpu::ComputePipeline,
+    epipole_accumulate: wgpu::ComputePipeline,
+    epipole_solve: wgpu::ComputePipeline,
+    epipolar_project: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     host: Mutex<Option<HostIo>>,
@@ -324,6 +343,10 @@ impl PassSet for FlowPasses {
             flat_rows: gpu.compute_pipeline("flow_flat_spread", "rows")?,
             flat_columns: gpu.compute_pipeline("flow_flat_spread", "columns")?,
             flat_apply: gpu.compute_pipeline("flow_flat_apply", "main")?,
+            epipole_reset: gpu.compute_pipeline("flow_epipole", "reset")?,
+            epipole_accumulate: gpu.compute_pipeline("flow_epipole", "accumulate")?,
+            epipole_solve: gpu.compute_pipeline("flow_epipole", "solve")?,
+            epipolar_project: gpu.compute_pipeline("flow_epipolar_project", "main")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             host: Mutex::new(None),
@@ -357,6 +380,9 @@ struct Direction {
     /// The flat-area prior on the full-resolution flow: cells, row and column sweeps, apply.
     /// (Bound once the direction exists, as it reads the direction's own output.)
     flat: Option<[wgpu::BindGroup; 4]>,
+    /// The epipolar aperture correction of the full-resolution flow: reset, accumulate, solve
+    /// and project.
+    epipolar: Option<[wgpu::BindGroup; 4]>,
 }
 
 struct FullRes {
@@ -417,6 +443,8 @@ struct FlowResources {
     /// The flat-area prior's cell grid (also its uniform, written at allocation: it depends on
     /// the size only).
     flat_grid: FlatParams,
+    /// The epipolar correction's partial-sum grid (its uniform, written at allocation).
+    epipolar_grid: EpipolarParams,
 }
 
 /// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
@@ -686,6 +714,7 @@ impl FlowPasses {
                 levels,
                 full,
                 flat: None,
+                epipolar: None,
             }
         };
         let mut dirs = [make_dir(0), make_dir(1)];
@@ -714,6 +743,36 @@ impl FlowPasses {
                     "apply",
                     &self.flat_apply,
                     &[&flat_params, &flat_cells, &flat_state, flow],
+                ),
+            ]);
+        }
+        let epipolar_grid = epipolar_params(sizes[0].0, sizes[0].1);
+        let epipolar_uniform = gpu.uniform_buffer("flow epipolar params", &epipolar_grid);
+        for (d, dir) in dirs.iter_mut().enumerate() {
+            let name = ["A→B", "B→A"][d];
+            let state = gpu.storage_buffer(&format!("flow {name} epipole"), 32);
+            let partials = gpu.storage_buffer(
+                &format!("flow {name} epipole partials"),
+                epipolar_grid.segments as u64 * 32,
+            );
+            let flow = output_buffers(dir).0;
+            let luma = &pyramids[d].levels[0].buffer;
+            let bind = |label: &str, pipeline, bufs: &[&wgpu::Buffer]| {
+                gpu.bind_buffers(&format!("flow {name} epipolar {label}"), pipeline, bufs)
+            };
+            let sums = [&state, &epipolar_uniform, &partials, flow];
+            dir.epipolar = Some([
+                bind("reset", &self.epipole_reset, &[&state]),
+                bind("accumulate", &self.epipole_accumulate, &sums),
+                bind(
+                    "solve",
+                    &self.epipole_solve,
+                    &[&state, &epipolar_uniform, &partials],
+                ),
+                bind(
+                    "project",
+                    &self.epipolar_project,
+                    &[&epipolar_uniform, luma, &state, flow],
                 ),
             ]);
         }
@@ -751,6 +810,7 @@ impl FlowPasses {
             dirs,
             partials,
             flat_grid,
+            epipolar_grid,
         }
     }
 
@@ -1007,6 +1067,26 @@ impl FlowPasses {
                 );
             }
         }
+        if params.epipolar {
+            let grid = &res.epipolar_grid;
+            let full = sizes[0];
+            let mut pass = pass!("flow epipolar");
+            for dir in dirs.iter() {
+                let [reset, accumulate, solve, project] =
+                    dir.epipolar.as_ref().expect("bound at allocation");
+                dispatch(&mut pass, &self.epipole_reset, reset, (1, 1));
+                for _ in 0..EPIPOLAR_ROUNDS {
+                    dispatch(
+                        &mut pass,
+                        &self.epipole_accumulate,
+                        accumulate,
+                        (groups(grid.segments, 64), 1),
+                    );
+                    dispatch(&mut pass, &self.epipole_solve, solve, (1, 1));
+                }
+                dispatch(&mut pass, &self.epipolar_project, project, px(full));
+            }
+        }
     }
 
     /// Looks up (or allocates) the pooled resources for `width`×`height` and `params`, and
@@ -1195,6 +1275,43 @@ pub(crate) const FLAT_SPREAD_ROUNDS: u32 = 4;
 /// Pixels around a cell that must be flat too: a cell within this of an edge is a seed, whose
 /// mean flow is the edge's rather than the flat side's.
 pub(crate) const FLAT_MARGIN: u32 = 2;
+
+/// Reweighting rounds of the epipole estimate (the last one's consistent share is measured
+/// against the estimate of the round before).
+pub(crate) const EPIPOLAR_ROUNDS: u32 = 6;
+/// The structure tensor of the epipolar correction: a 5-tap Gaussian of σ 1 px (in
+/// shaders/flow_epipolar_project.wgsl), fine enough that a 2 px wire's tensor is its own and
+/// not the background's beside it.
+pub(crate) const EPIPOLAR_TENSOR_RADIUS: u32 = 2;
+pub(crate) const EPIPOLAR_TENSOR_SIGMA: f32 = 1.0;
+
+/// The epipole's samples: every `EPIPOLAR_STRIDE`-th pixel along both axes, summed in segments
+/// of `EPIPOLAR_SEGMENT` along a row (`EPI_STRIDE`, `EPI_SEGMENT` in the shaders).
+pub(crate) const EPIPOLAR_STRIDE: u32 = 4;
+pub(crate) const EPIPOLAR_SEGMENT: u32 = 64;
+
+/// The epipolar correction's parameters for a `width`×`height` flow (partial-sum grid and the
+/// thresholds documented in shaders/shared/epipolar_params.wgsl).
+pub(crate) fn epipolar_params(width: u32, height: u32) -> EpipolarParams {
+    let segments_x = width.div_ceil(EPIPOLAR_STRIDE).div_ceil(EPIPOLAR_SEGMENT);
+    EpipolarParams {
+        width,
+        height,
+        segments_x,
+        segments: segments_x * height.div_ceil(EPIPOLAR_STRIDE),
+        min_flow: 2.0,
+        scale_px: 0.1,
+        consistent_px: 0.25,
+        min_consistent: 0.6,
+        min_perp: 0.15,
+        min_coherence: 0.5,
+        min_tensor: 1e-5,
+        min_alignment: 0.003,
+        max_move: 8.0,
+        min_moving_share: 0.1,
+        _pad: [0; 2],
+    }
+}
 
 /// The flat-area prior's cell grid for a `width`×`height` flow: cells of at least 4 px, about
 /// 160 along the long side, so that the sweeps cost the same at any size.

@@ -3,7 +3,7 @@
 //! (border clamp, no observation where the target leaves the image, normalised Gaussian window,
 //! the solve's brightness-offset compensation, regularised solve, step clamp), and the variational
 //! refinement of flow_variational_prepare, flow_variational_links and flow_variational_relax,
-//! and the flat-area prior.
+//! the flat-area prior and the epipolar aperture correction.
 
 use super::{
     FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,
@@ -351,4 +351,168 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
         }
     }
     out
+}
+
+/// Epipole of a rigid pair's flow as `cpu_epipolar` estimated it: the homogeneous point
+/// (normalised frame of shaders/shared/epipolar_params.wgsl, unit length, sign arbitrary) and
+/// the share of the samples (every fourth pixel along both axes, of any length) within
+/// `consistent_px` of their epipolar line.
+#[derive(Clone, Copy, Debug)]
+pub struct Epipole {
+    pub point: [f64; 3],
+    pub consistent: f64,
+}
+
+/// The epipolar aperture correction of flow_epipole and flow_epipolar_project on a
+/// full-resolution `flow`, with the luma its source
+/// image had for the flow: the same sampling, weights, rounds and thresholds, the sums in f64
+/// (the GPU's are f32 in a tree order, so the two agree to rounding, and a vector at a
+/// threshold may fall either side). Returns the corrected flow and the epipole, `None` where
+/// too few vectors move to estimate one (the flow is then returned unchanged).
+pub fn cpu_epipolar(
+    luma: &[f32],
+    w: u32,
+    h: u32,
+    flow: &[[f32; 2]],
+) -> (Vec<[f32; 2]>, Option<Epipole>) {
+    let p = super::epipolar_params(w, h);
+    let n = (w * h) as usize;
+    let mut products = vec![[0.0f32; 4]; n];
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let l = |dx: i64, dy: i64| at(luma, w, h, x + dx, y + dy);
+            let gx = 0.125
+                * ((l(1, -1) + 2.0 * l(1, 0) + l(1, 1)) - (l(-1, -1) + 2.0 * l(-1, 0) + l(-1, 1)));
+            let gy = 0.125
+                * ((l(-1, 1) + 2.0 * l(0, 1) + l(1, 1)) - (l(-1, -1) + 2.0 * l(0, -1) + l(1, -1)));
+            products[(y * w as i64 + x) as usize] = [gx * gx, gx * gy, gy * gy, 0.0];
+        }
+    }
+    let weights = window(super::EPIPOLAR_TENSOR_RADIUS, super::EPIPOLAR_TENSOR_SIGMA);
+    let tensor = blur4(
+        &blur4(&products, w, h, &weights, true),
+        w,
+        h,
+        &weights,
+        false,
+    );
+    let scale = 1.0 / w.max(h) as f64;
+    let normalised = |x: u32, y: u32| {
+        (
+            (x as f64 + 0.5 - 0.5 * w as f64) * scale,
+            (y as f64 + 0.5 - 0.5 * h as f64) * scale,
+        )
+    };
+    let direction = |(px, py): (f64, f64), e: &[f64; 3]| {
+        let (dx, dy) = (px * e[2] - e[0], py * e[2] - e[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        if len <= 1e-20 {
+            (0.0, 0.0)
+        } else {
+            (dx / len, dy / len)
+        }
+    };
+    let stride = super::EPIPOLAR_STRIDE;
+    let samples = w.div_ceil(stride) as f64 * h.div_ceil(stride) as f64;
+    let mut estimate: Option<Epipole> = None;
+    for _ in 0..super::EPIPOLAR_ROUNDS {
+        let mut m = [0.0f64; 6];
+        let (mut moving, mut consistent) = (0.0f64, 0.0f64);
+        for y in (0..h).step_by(stride as usize) {
+            for x in (0..w).step_by(stride as usize) {
+                let f = flow[(y * w + x) as usize];
+                let (fx, fy) = (f[0] as f64, f[1] as f64);
+                let len = (fx * fx + fy * fy).sqrt();
+                let q = normalised(x, y);
+                let long = len > p.min_flow as f64;
+                let mut wt = len * len;
+                if let Some(e) = &estimate {
+                    let d = direction(q, &e.point);
+                    let perp = (fx * d.1 - fy * d.0).abs();
+                    if perp <= p.consistent_px as f64 {
+                        consistent += 1.0;
+                    }
+                    let r = perp / p.scale_px as f64;
+                    wt /= 1.0 + r * r;
+                }
+                if !long {
+                    continue;
+                }
+                let (nx, ny) = (-fy / len, fx / len);
+                let l = [nx, ny, -(nx * q.0 + ny * q.1)];
+                for (k, (i, j)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    m[k] += wt * l[i] * l[j];
+                }
+                moving += 1.0;
+            }
+        }
+        if moving < (p.min_moving_share as f64 * samples).max(64.0) {
+            return (flow.to_vec(), None);
+        }
+        let full = vec![m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]];
+        let (values, vectors) = crate::align::homography::jacobi_eigen(full, 3);
+        let k = (0..3)
+            .min_by(|&i, &j| values[i].total_cmp(&values[j]))
+            .expect("three eigenvalues");
+        let v = [vectors[k], vectors[3 + k], vectors[6 + k]];
+        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        estimate = Some(Epipole {
+            point: [v[0] / len, v[1] / len, v[2] / len],
+            consistent: if estimate.is_some() {
+                consistent / samples
+            } else {
+                0.0
+            },
+        });
+    }
+    let e = estimate.expect("at least one round");
+    if e.consistent < p.min_consistent as f64 {
+        return (flow.to_vec(), Some(e));
+    }
+    let point = e.point.map(|c| c as f32);
+    let mut out = flow.to_vec();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let [txx, txy, tyy, _] = tensor[i];
+            let tr = txx + tyy;
+            let root = (0.25 * (txx - tyy) * (txx - tyy) + txy * txy)
+                .max(0.0)
+                .sqrt();
+            let (l1, l2) = (0.5 * tr + root, 0.5 * tr - root);
+            if l1 < p.min_tensor {
+                continue;
+            }
+            let coherence = (l1 - l2) / (l1 + l2);
+            if coherence * coherence < p.min_coherence {
+                continue;
+            }
+            let q = normalised(x, y);
+            let d = direction(q, &point.map(|c| c as f64));
+            let d = (d.0 as f32, d.1 as f32);
+            let f = flow[i];
+            if (f[0] * d.1 - f[1] * d.0).abs() < p.min_perp {
+                continue;
+            }
+            if !inside_image(x as f32 + 0.5 + f[0], y as f32 + 0.5 + f[1], w, h) {
+                continue;
+            }
+            let td = (txx * d.0 + txy * d.1, txy * d.0 + tyy * d.1);
+            let den = td.0 * d.0 + td.1 * d.1;
+            if den < p.min_alignment * tr || den <= 0.0 {
+                continue;
+            }
+            let s = (td.0 * f[0] + td.1 * f[1]) / den;
+            let moved = [d.0 * s, d.1 * s];
+            let step = ((moved[0] - f[0]).powi(2) + (moved[1] - f[1]).powi(2)).sqrt();
+            if step > p.max_move {
+                continue;
+            }
+            out[i] = moved;
+        }
+    }
+    (out, Some(e))
 }

@@ -44,6 +44,14 @@ pub const PASSES: &[(&str, &str)] = &[
     ),
     ("flow_fill", include_str!("../../shaders/flow_fill.wgsl")),
     (
+        "flow_epipole",
+        include_str!("../../shaders/flow_epipole.wgsl"),
+    ),
+    (
+        "flow_epipolar_project",
+        include_str!("../../shaders/flow_epipolar_project.wgsl"),
+    ),
+    (
         "flow_flat_cells",
         include_str!("../../shaders/flow_flat_cells.wgsl"),
     ),
@@ -167,6 +175,10 @@ pub const SHARED: &[(&str, &str)] = &[
     (
         "variational_params",
         include_str!("../../shaders/shared/variational_params.wgsl"),
+    ),
+    (
+        "epipolar_params",
+        include_str!("../../shaders/shared/epipolar_params.wgsl"),
     ),
     (
         "flat_params",
