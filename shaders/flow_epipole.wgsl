@@ -31,8 +31,8 @@ fn reset() {
 }
 
 // One invocation sums one segment of EPI_SEGMENT samples along a row of samples, in order: no
-// workgroup barriers (on lavapipe a shared-memory tree reduction cost about 100 ms a round at
-// 1280×720) and a fixed order of summation.
+// workgroup barriers (on lavapipe a shared-memory tree reduction of 16 × 16 samples cost about
+// 85 ms a round at 1280×720, this about 4) and a fixed order of summation.
 @compute @workgroup_size(64)
 fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.segments {

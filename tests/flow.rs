@@ -644,14 +644,18 @@ fn gpu_epipolar_correction_matches_reference() {
             "{label}: a rigid scene's share of consistent vectors is {}",
             epipole.consistent
         );
-        // A vector at one of the thresholds may fall either side (f32 tree sums on the GPU,
-        // f64 in the reference): a few pixels may differ, the rest agree to rounding.
+        // A vector at one of the thresholds may fall either side (f32 sums on the GPU, f64 in
+        // the reference): a few pixels may differ, the rest agree to rounding.
         let differ = after
             .vectors
             .iter()
             .zip(&reference)
             .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 1e-3)
             .count();
+        eprintln!(
+            "{label}: {differ} of {} vectors differ from the reference",
+            reference.len()
+        );
         assert!(
             differ as f64 <= 0.002 * reference.len() as f64,
             "{label}: {differ} of {} vectors differ from the reference",

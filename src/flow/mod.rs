@@ -146,10 +146,10 @@ pub struct FlowParams {
     /// a rigid scene (the lines of its vectors meet in one epipole, and at least 60 % of the
     /// samples lie within 0.25 px of theirs), vectors at least 0.15 px off their epipolar line
     /// on a coherent structure move along it onto the line. At 640×480: `thin` AEPE 0.043 →
-    /// 0.029 px, views 36.00 → 36.42 dB, close-ups 23.05 → 25.34; `floor` AEPE 0.189 → 0.119
-    /// (close-ups and views within 0.02 dB); Motorcycle 1.262 → 1.209 px. Pairs with
-    /// independent motion or little of it (`moving` at 640×480, the Big Buck Bunny clip) fail
-    /// the test and keep their flow.
+    /// 0.029 px, views 36.00 → 36.42 dB, close-ups 23.05 → 25.35; `floor` AEPE 0.189 → 0.119
+    /// (views −0.01, close-ups −0.03 dB); `flat` views −0.20 dB; Motorcycle 1.262 → 1.210 px.
+    /// Pairs with independent motion or little of it (`moving` at 640×480, the Big Buck Bunny
+    /// clip) fail the test and keep their flow.
     pub epipolar: bool,
 }
 
@@ -1279,9 +1279,9 @@ pub(crate) const FLAT_MARGIN: u32 = 2;
 /// Reweighting rounds of the epipole estimate (the last one's consistent share is measured
 /// against the estimate of the round before).
 pub(crate) const EPIPOLAR_ROUNDS: u32 = 6;
-/// The structure tensor of the epipolar correction: a 5-tap Gaussian of σ 1 px (in
-/// shaders/flow_epipolar_project.wgsl), fine enough that a 2 px wire's tensor is its own and
-/// not the background's beside it.
+/// The structure tensor of the epipolar correction: a 5-tap Gaussian of σ 1 px, fine enough
+/// that a 2 px wire's tensor is its own and not the background's beside it. Keep in sync with
+/// `structure_tensor` in shaders/flow_epipolar_project.wgsl, which has it inline.
 pub(crate) const EPIPOLAR_TENSOR_RADIUS: u32 = 2;
 pub(crate) const EPIPOLAR_TENSOR_SIGMA: f32 = 1.0;
 
