@@ -674,6 +674,20 @@ fn gpu_epipolar_correction_matches_reference() {
     }
 }
 
+/// The default flow of `a` → `b`, with or without the epipolar correction.
+fn flow_with_epipolar(
+    r: &closeup::Renderer,
+    a: &Image,
+    b: &Image,
+    epipolar: bool,
+) -> closeup::flow::FlowOutput {
+    let params = FlowParams {
+        epipolar,
+        ..FlowParams::default()
+    };
+    r.flow(a, b, &params).unwrap()
+}
+
 #[test]
 fn epipolar_correction_recovers_the_motion_along_thin_structures() {
     let r = common::renderer();
@@ -693,16 +707,7 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
         .map(|(v, &occluded)| !occluded && v[0].hypot(v[1]) > background + 2.0)
         .collect();
     let errors = |epipolar| {
-        let out = r
-            .flow(
-                a,
-                b,
-                &FlowParams {
-                    epipolar,
-                    ..FlowParams::default()
-                },
-            )
-            .unwrap();
+        let out = flow_with_epipolar(r, a, b, epipolar);
         let (mut sum, mut count) = (0.0f64, 0usize);
         for ((e, t), &n) in out.forward.vectors.iter().zip(&truth.vectors).zip(&near) {
             if n {
@@ -736,18 +741,10 @@ fn epipolar_correction_leaves_independent_motion_alone() {
     // Two layers moving apart: no single epipole explains them, so the flow stays as it was.
     let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
-    let flow = |epipolar| {
-        r.flow(
-            a,
-            b,
-            &FlowParams {
-                epipolar,
-                ..FlowParams::default()
-            },
-        )
-        .unwrap()
-    };
-    let (off, on) = (flow(false), flow(true));
+    let (off, on) = (
+        flow_with_epipolar(r, a, b, false),
+        flow_with_epipolar(r, a, b, true),
+    );
     assert_eq!(off.forward.vectors, on.forward.vectors);
     assert_eq!(off.backward.vectors, on.backward.vectors);
 }
