@@ -364,11 +364,11 @@ pub struct Epipole {
 }
 
 /// The epipolar aperture correction of flow_epipole and flow_epipolar_project on a
-/// full-resolution `flow`, with the luma its source
-/// image had for the flow: the same sampling, weights, rounds and thresholds, the sums in f64
-/// (the GPU's are f32 in a tree order, so the two agree to rounding, and a vector at a
-/// threshold may fall either side). Returns the corrected flow and the epipole, `None` where
-/// too few vectors move to estimate one (the flow is then returned unchanged).
+/// full-resolution `flow`, with the luma its source image had for the flow: the same sampling,
+/// weights, rounds and thresholds, the sums in f64 (the GPU's are f32, per row segment, so the
+/// two agree to rounding, and a vector at a threshold may fall either side). Returns the
+/// corrected flow and the epipole, `None` where too few vectors move to estimate one (the flow
+/// is then returned unchanged).
 pub fn cpu_epipolar(
     luma: &[f32],
     w: u32,
