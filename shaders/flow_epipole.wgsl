@@ -23,11 +23,15 @@
 @group(0) @binding(2) var<storage, read_write> partials: array<array<f32, 8>>;
 @group(0) @binding(3) var<storage, read> flow: array<vec2<f32>>;
 
-@compute @workgroup_size(1)
-fn reset() {
+fn clear_state() {
     for (var k = 0u; k < 8u; k++) {
         state[k] = 0.0;
     }
+}
+
+@compute @workgroup_size(1)
+fn reset() {
+    clear_state();
 }
 
 // One invocation sums one segment of EPI_SEGMENT samples along a row of samples, in order: no
@@ -114,9 +118,7 @@ fn solve() {
     // correction.
     let samples = f32(((params.width + EPI_STRIDE - 1u) / EPI_STRIDE) * ((params.height + EPI_STRIDE - 1u) / EPI_STRIDE));
     if s[6] < max(64.0, params.min_moving_share * samples) {
-        for (var k = 0u; k < 8u; k++) {
-            state[k] = 0.0;
-        }
+        clear_state();
         return;
     }
     var a = mat3x3<f32>(

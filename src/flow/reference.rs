@@ -453,11 +453,7 @@ pub fn cpu_epipolar(
             return (flow.to_vec(), None);
         }
         let full = vec![m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]];
-        let (values, vectors) = crate::align::homography::jacobi_eigen(full, 3);
-        let k = (0..3)
-            .min_by(|&i, &j| values[i].total_cmp(&values[j]))
-            .expect("three eigenvalues");
-        let v = [vectors[k], vectors[3 + k], vectors[6 + k]];
+        let v = crate::align::homography::smallest_eigenvector(full, 3);
         let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         estimate = Some(Epipole {
             point: [v[0] / len, v[1] / len, v[2] / len],
