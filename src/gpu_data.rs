@@ -95,6 +95,18 @@ pub struct FlatParams {
 }
 const _: () = assert!(std::mem::size_of::<FlatParams>() == 32);
 
+/// Keep in sync with `OcclusionFillParams` in shaders/flow_occlusion_fill.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct OcclusionFillParams {
+    pub width: u32,
+    pub height: u32,
+    /// Farthest step (pixels) of the search along each direction.
+    pub radius: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<OcclusionFillParams>() == 16);
+
 /// Keep in sync with `EpipolarParams` in shaders/shared/epipolar_params.wgsl (field meanings
 /// there) and with `flow::reference::cpu_epipolar`.
 #[repr(C)]

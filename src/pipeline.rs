@@ -655,6 +655,20 @@ impl Renderer {
                 backward: &r.backward,
                 confidence_forward: &r.confidence_forward,
                 confidence_backward: &r.confidence_backward,
+                // The images the lumas were taken from.
+                colour: [
+                    if lut_a.is_some() {
+                        &r.flow_in_a
+                    } else {
+                        &r.image_a
+                    },
+                    if lut_b.is_some() {
+                        &r.flow_in_b
+                    } else {
+                        &r.image_b
+                    },
+                ],
+                consistency: None,
             },
         )?;
         // `--colour all` renders from the corrected images, `flow` from the originals.

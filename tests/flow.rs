@@ -4,7 +4,9 @@
 mod common;
 
 use closeup::eval::flow_errors;
-use closeup::flow::reference::{cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_variational};
+use closeup::flow::reference::{
+    cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_occlusion_fill, cpu_variational,
+};
 use closeup::flow::{FlowParams, Normalise, TrackStatus};
 use closeup::{FlowField, Image, Mask};
 
@@ -138,6 +140,8 @@ fn offset_compensated_lk_matches_reference_and_removes_the_offset_bias() {
             variational_iterations: 0,
             offset_compensation: Some(kappa),
             normalise: Normalise::Off,
+            // The bare LK step: the fill would rewrite the pixels whose two directions disagree.
+            occlusion_fill: false,
             ..FlowParams::default()
         };
         let out = r.flow(&a, &b, &params).unwrap();
@@ -235,12 +239,13 @@ fn gpu_flat_prior_matches_reference() {
     let r = common::renderer();
     let (w, h) = (150, 110);
     let (a, b) = flat_panels(w, h);
-    // The epipolar correction runs after the prior; off here, so that the GPU's prior alone is
-    // compared.
+    // The epipolar correction and the occlusion fill run after the prior; off here, so that the
+    // GPU's prior alone is compared.
     let params = |flat_prior| FlowParams {
         normalise: Normalise::Off,
         flat_prior,
         epipolar: false,
+        occlusion_fill: false,
         ..FlowParams::default()
     };
     let without = r.flow(&a, &b, &params(false)).unwrap();
@@ -493,11 +498,15 @@ fn record_into_matches_host_wrapper() {
         gpu.storage_buffer("test confidence forward", n * 4),
         gpu.storage_buffer("test confidence backward", n * 4),
     ];
+    let colour_a = gpu.storage_buffer_init("test colour A", &a.pixels);
+    let colour_b = gpu.storage_buffer_init("test colour B", &b.pixels);
     let targets = FlowTargets {
         forward: &bufs[0],
         backward: &bufs[1],
         confidence_forward: &bufs[2],
         confidence_backward: &bufs[3],
+        colour: [&colour_a, &colour_b],
+        consistency: None,
     };
     let passes = r.pass_set::<FlowPasses>().unwrap();
     let mut encoder = gpu
@@ -625,9 +634,11 @@ fn gpu_epipolar_correction_matches_reference() {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
+    // The occlusion fill runs after the correction: off, so that the correction alone is compared.
     let params = |epipolar| FlowParams {
         normalise: Normalise::Off,
         epipolar,
+        occlusion_fill: false,
         ..FlowParams::default()
     };
     let without = r.flow(a, b, &params(false)).unwrap();
@@ -747,4 +758,126 @@ fn epipolar_correction_leaves_independent_motion_alone() {
     );
     assert_eq!(off.forward.vectors, on.forward.vectors);
     assert_eq!(off.backward.vectors, on.backward.vectors);
+}
+
+#[test]
+fn gpu_occlusion_fill_matches_reference() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let params = |occlusion_fill| FlowParams {
+        occlusion_fill,
+        ..FlowParams::default()
+    };
+    // The fill is the last step: without it the flows are the fill's input.
+    let without = r.flow(a, b, &params(false)).unwrap();
+    let with = r.flow(a, b, &params(true)).unwrap();
+    let (w, h) = (a.width, a.height);
+    let reference = cpu_occlusion_fill(
+        [&without.forward.vectors, &without.backward.vectors],
+        [&a.pixels, &b.pixels],
+        w,
+        h,
+        FlowParams::default().fb_threshold,
+    );
+    for (label, before, after, reference) in [
+        ("A→B", &without.forward, &with.forward, &reference[0]),
+        ("B→A", &without.backward, &with.backward, &reference[1]),
+    ] {
+        let far =
+            |p: &[f32; 2], q: &[f32; 2], by: f32| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > by;
+        // A pixel right at the check's threshold may fall either side (exp on the GPU and on
+        // the host): a few may differ, the rest are copies of the same vectors.
+        let differ = after
+            .vectors
+            .iter()
+            .zip(reference)
+            .filter(|(p, q)| far(p, q, 1e-4))
+            .count();
+        eprintln!(
+            "{label}: {differ} of {} vectors differ from the reference",
+            reference.len()
+        );
+        assert!(
+            differ as f64 <= 0.002 * reference.len() as f64,
+            "{label}: {differ} of {} vectors differ from the reference",
+            reference.len()
+        );
+        let filled = before
+            .vectors
+            .iter()
+            .zip(reference)
+            .filter(|(p, q)| far(p, q, 0.5))
+            .count();
+        assert!(
+            filled as f64 >= 0.01 * reference.len() as f64,
+            "{label}: the fill changed only {filled} vectors"
+        );
+    }
+}
+
+#[test]
+fn occlusion_fill_gives_occluded_pixels_their_surface_motion() {
+    let r = common::renderer();
+    // Fast movers over a still background: wide bands of each view are hidden in the other.
+    let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let (w, h) = (a.width as usize, a.height as usize);
+    let params = |occlusion_fill| FlowParams {
+        occlusion_fill,
+        ..FlowParams::default()
+    };
+    let (off, on) = (
+        r.flow(a, b, &params(false)).unwrap(),
+        r.flow(a, b, &params(true)).unwrap(),
+    );
+    for (label, truth, hidden, off, on) in [
+        (
+            "A→B",
+            &scene.flow_01,
+            &scene.geometric_occ_01,
+            &off.forward,
+            &on.forward,
+        ),
+        (
+            "B→A",
+            &scene.flow_10,
+            &scene.geometric_occ_10,
+            &off.backward,
+            &on.backward,
+        ),
+    ] {
+        // Hidden in the other view, as opposed to leaving its frame.
+        let inside = |i: usize, v: [f32; 2]| {
+            let (x, y) = ((i % w) as f32 + 0.5 + v[0], (i / w) as f32 + 0.5 + v[1]);
+            x >= 0.0 && y >= 0.0 && x <= w as f32 && y <= h as f32
+        };
+        let aepe = |flow: &FlowField, occluded: bool| {
+            let (mut sum, mut count) = (0.0f64, 0usize);
+            for (i, (v, t)) in flow.vectors.iter().zip(&truth.vectors).enumerate() {
+                if hidden.values[i] == occluded && (!occluded || inside(i, *t)) {
+                    sum += ((v[0] - t[0]) as f64).hypot((v[1] - t[1]) as f64);
+                    count += 1;
+                }
+            }
+            assert!(count > 0);
+            sum / count as f64
+        };
+        let (hidden_off, hidden_on) = (aepe(off, true), aepe(on, true));
+        let (visible_off, visible_on) = (aepe(off, false), aepe(on, false));
+        eprintln!(
+            "{label}: hidden pixels {hidden_off:.3} -> {hidden_on:.3} px, visible {visible_off:.3} -> {visible_on:.3} px"
+        );
+        // Measured: A→B 11.20 -> 3.55 px, B→A 5.99 -> 3.86 (visible 0.246 -> 0.213, 0.266 ->
+        // 0.234). What is left sits mostly on mixed edge pixels and where the nearest
+        // neighbour of the same colour is another surface.
+        assert!(
+            hidden_on < 0.75 * hidden_off,
+            "{label}: hidden pixels' AEPE {hidden_off:.3} -> {hidden_on:.3} px"
+        );
+        assert!(
+            visible_on <= 1.05 * visible_off,
+            "{label}: visible pixels' AEPE {visible_off:.3} -> {visible_on:.3} px"
+        );
+    }
 }

@@ -92,6 +92,17 @@ pub struct FlowParamArgs {
     /// or keep the motion along the structure that the smoothing gave them (`off`).
     #[arg(long, value_enum, default_value_t = EpipolarArg::Rigid)]
     pub flow_epipolar: EpipolarArg,
+    /// Pixels occluded in the other view (forward–backward check failed, match inside the
+    /// image) take the flow of the nearest non-occluded neighbour, among eight directions, of
+    /// the most similar colour (`colour`), or keep what the smoothing gave them (`off`).
+    #[arg(long, value_enum, default_value_t = OcclusionFillArg::Colour)]
+    pub flow_occlusion_fill: OcclusionFillArg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OcclusionFillArg {
+    Colour,
+    Off,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -147,6 +158,7 @@ impl FlowParamArgs {
             texture_threshold: self.flow_texture_threshold,
             flat_prior: self.flow_flat_prior == FlatPriorArg::Farthest,
             epipolar: self.flow_epipolar == EpipolarArg::Rigid,
+            occlusion_fill: self.flow_occlusion_fill == OcclusionFillArg::Colour,
             ..FlowParams::default()
         }
     }

@@ -16,9 +16,9 @@
 //! upsampling pass brings flow and confidence to full resolution, and the flat-area prior gives
 //! exactly constant areas their farthest surround's flow ([`FlowParams::flat_prior`]); where the
 //! pair is rigid, vectors on edges and thin lines move along their structure onto their epipolar
-//! line ([`FlowParams::epipolar`]). Window
-//! sums, fill and upsampling produce four pixels per
-//! invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
+//! line ([`FlowParams::epipolar`]); last, pixels occluded in the other view take the flow of a
+//! neighbour of their own colour ([`FlowParams::occlusion_fill`]). Window sums, fill and
+//! upsampling produce four pixels per invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
 //! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
 //! read back).
 
@@ -29,7 +29,9 @@ use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
-use crate::gpu_data::{EpipolarParams, FlatParams, FlowLevelParams, VariationalParams};
+use crate::gpu_data::{
+    EpipolarParams, FlatParams, FlowLevelParams, OcclusionFillParams, VariationalParams,
+};
 use crate::passes::pyramid::{level_sizes, Pyramid};
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image, Mask};
@@ -151,6 +153,13 @@ pub struct FlowParams {
     /// Pairs with independent motion or little of it (`moving` at 640×480, the Big Buck Bunny
     /// clip) fail the test and keep their flow.
     pub epipolar: bool,
+    /// Occlusion fill, the last step: a pixel whose final flows fail the forward–backward check
+    /// while its match stays inside the image (occluded in the other view) takes the flow of
+    /// the nearest non-occluded pixel, along one of eight directions within 3/40 of the long
+    /// side, whose colour is closest to its own. Such a pixel belongs to one of the surfaces
+    /// beside it, and no estimator can match it; the smoothing had given it a blend, often the
+    /// occluder's motion. Figures in the README.
+    pub occlusion_fill: bool,
 }
 
 impl Default for FlowParams {
@@ -183,6 +192,7 @@ impl Default for FlowParams {
             normalise: Normalise::MeanStd,
             flat_prior: true,
             epipolar: true,
+            occlusion_fill: true,
         }
     }
 }
@@ -290,6 +300,7 @@ pub struct FlowPasses {
     epipole_accumulate: wgpu::ComputePipeline,
     epipole_solve: wgpu::ComputePipeline,
     epipolar_project: wgpu::ComputePipeline,
+    occlusion_fill: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     host: Mutex<Option<HostIo>>,
@@ -347,6 +358,7 @@ impl PassSet for FlowPasses {
             epipole_accumulate: gpu.compute_pipeline("flow_epipole", "accumulate")?,
             epipole_solve: gpu.compute_pipeline("flow_epipole", "solve")?,
             epipolar_project: gpu.compute_pipeline("flow_epipolar_project", "main")?,
+            occlusion_fill: gpu.compute_pipeline("flow_occlusion_fill", "main")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             host: Mutex::new(None),
@@ -445,6 +457,17 @@ struct FlowResources {
     flat_grid: FlatParams,
     /// The epipolar correction's partial-sum grid (its uniform, written at allocation).
     epipolar_grid: EpipolarParams,
+    occlusion: OcclusionResources,
+}
+
+/// The occlusion fill's check of the final flows and its parameters.
+struct OcclusionResources {
+    /// flow_fb_check without the texture factor; its fb_threshold is written per call.
+    check_params: wgpu::Buffer,
+    /// exp(−(e/threshold)²) of each direction, 0 where the match leaves the image.
+    consistency: [wgpu::Buffer; 2],
+    checks: [wgpu::BindGroup; 2],
+    fill_params: wgpu::Buffer,
 }
 
 /// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
@@ -456,6 +479,14 @@ pub struct FlowTargets<'a> {
     /// `array<f32>` in [0, 1]; below [`OCCLUDED_BELOW`] a pixel counts occluded.
     pub confidence_forward: &'a wgpu::Buffer,
     pub confidence_backward: &'a wgpu::Buffer,
+    /// Input, not a result: `array<vec4<f32>>`, the RGBA colours of A and of B, which the
+    /// occlusion fill compares ([`FlowParams::occlusion_fill`]).
+    pub colour: [&'a wgpu::Buffer; 2],
+    /// Where wanted, `array<f32>`: the plain forward–backward agreement exp(−(e/threshold)²)
+    /// of each direction (0 where the match leaves the image; no texture factor), of the final
+    /// flows before the occlusion fill, which only gives the occluded pixels a flow: below
+    /// [`OCCLUDED_BELOW`] a pixel is occluded.
+    pub consistency: Option<[&'a wgpu::Buffer; 2]>,
 }
 
 /// LK levels, coarse to fine: from the coarsest to `finest`.
@@ -796,6 +827,40 @@ impl FlowPasses {
                 dirs[d].levels[l].as_mut().expect("visited").fb_check = Some(bg);
             }
         }
+        let occlusion = {
+            let full = px(sizes[0]);
+            let check_params =
+                gpu.uniform_buffer("flow occlusion check params", &FlowLevelParams::default());
+            let consistency = [
+                gpu.storage_buffer("flow occlusion consistency A→B", full * 4),
+                gpu.storage_buffer("flow occlusion consistency B→A", full * 4),
+            ];
+            // The check reads no structure tensor without its texture factor, but binds one.
+            let no_tensor = gpu.storage_buffer("flow occlusion no tensor", 16);
+            let checks = [0, 1].map(|d| {
+                gpu.bind_buffers(
+                    &format!("flow occlusion check {d}"),
+                    &self.fb_check,
+                    &[
+                        &check_params,
+                        output_buffers(&dirs[d]).0,
+                        output_buffers(&dirs[1 - d]).0,
+                        &consistency[d],
+                        &no_tensor,
+                    ],
+                )
+            });
+            let fill_params = gpu.uniform_buffer(
+                "flow occlusion fill params",
+                &occlusion_fill_params(sizes[0].0, sizes[0].1),
+            );
+            OcclusionResources {
+                check_params,
+                consistency,
+                checks,
+                fill_params,
+            }
+        };
         let blocks = (px(sizes[0]).div_ceil(NORMALISE_BLOCK)).max(1);
         let partials = [
             gpu.storage_buffer("flow normalise A", blocks * 8),
@@ -811,6 +876,7 @@ impl FlowPasses {
             partials,
             flat_grid,
             epipolar_grid,
+            occlusion,
         }
     }
 
@@ -1175,6 +1241,8 @@ impl FlowPasses {
             (targets.backward, n * 8),
             (targets.confidence_forward, n * 4),
             (targets.confidence_backward, n * 4),
+            (targets.colour[0], n * 16),
+            (targets.colour[1], n * 16),
         ]
         .iter()
         .any(|(b, need)| b.size() < *need);
@@ -1229,12 +1297,70 @@ impl FlowPasses {
                 ))
             }
         }
-        self.record(encoder, res, params, timer);
+        self.record(encoder, res, params, timer.as_deref_mut());
         let flows = [targets.forward, targets.backward];
         let confs = [targets.confidence_forward, targets.confidence_backward];
+        if params.occlusion_fill || targets.consistency.is_some() {
+            let occ = &res.occlusion;
+            let check = FlowLevelParams {
+                width,
+                height,
+                fb_threshold: params.fb_threshold,
+                count: 0,
+                ..Default::default()
+            };
+            gpu.queue
+                .write_buffer(&occ.check_params, 0, bytemuck::bytes_of(&check));
+            // Straight into the targets: the fill reads the final flows and writes every pixel.
+            let fills = params.occlusion_fill.then(|| {
+                [0, 1].map(|d| {
+                    gpu.bind_buffers(
+                        "flow occlusion fill",
+                        &self.occlusion_fill,
+                        &[
+                            &occ.fill_params,
+                            output_buffers(&res.dirs[d]).0,
+                            &occ.consistency[d],
+                            targets.colour[d],
+                            flows[d],
+                        ],
+                    )
+                })
+            });
+            let label = if params.occlusion_fill {
+                "flow occlusion fill"
+            } else {
+                "flow occlusion check"
+            };
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
+            });
+            let (gx, gy) = (groups(width, 8), groups(height, 8));
+            // Both checks before either fill: each reads the other direction's flow.
+            let passes = [
+                (&self.fb_check, Some(&occ.checks)),
+                (&self.occlusion_fill, fills.as_ref()),
+            ];
+            for (pipeline, binds) in passes {
+                let Some(binds) = binds else { continue };
+                pass.set_pipeline(pipeline);
+                for bind in binds {
+                    pass.set_bind_group(0, bind, &[]);
+                    pass.dispatch_workgroups(gx, gy, 1);
+                }
+            }
+        }
+        if let Some(consistency) = targets.consistency {
+            for (src, dst) in res.occlusion.consistency.iter().zip(consistency) {
+                encoder.copy_buffer_to_buffer(src, 0, dst, 0, n * 4);
+            }
+        }
         for d in 0..2 {
             let (f, c) = output_buffers(&res.dirs[d]);
-            encoder.copy_buffer_to_buffer(f, 0, flows[d], 0, n * 8);
+            if !params.occlusion_fill {
+                encoder.copy_buffer_to_buffer(f, 0, flows[d], 0, n * 8);
+            }
             encoder.copy_buffer_to_buffer(c, 0, confs[d], 0, n * 4);
         }
         Ok(())
@@ -1289,6 +1415,17 @@ pub(crate) const EPIPOLAR_TENSOR_SIGMA: f32 = 1.0;
 /// of `EPIPOLAR_SEGMENT` along a row (`EPI_STRIDE`, `EPI_SEGMENT` in the shaders).
 pub(crate) const EPIPOLAR_STRIDE: u32 = 4;
 pub(crate) const EPIPOLAR_SEGMENT: u32 = 64;
+
+/// The occlusion fill's parameters for a `width`×`height` flow: the search reaches 3/40 of the
+/// long side (48 px at 640×480), past the widest occluded band of a fast mover.
+pub(crate) fn occlusion_fill_params(width: u32, height: u32) -> OcclusionFillParams {
+    OcclusionFillParams {
+        width,
+        height,
+        radius: (width.max(height) * 3 / 40).max(4),
+        _pad: 0,
+    }
+}
 
 /// The epipolar correction's parameters for a `width`×`height` flow (partial-sum grid and the
 /// thresholds documented in shaders/shared/epipolar_params.wgsl).
@@ -1389,7 +1526,13 @@ impl Renderer {
     /// Dense flow A→B and B→A with confidences and occlusion masks.
     pub fn flow(&self, a: &Image, b: &Image, params: &FlowParams) -> Result<FlowOutput> {
         check_pair((a.width, a.height), (b.width, b.height))?;
-        self.flow_inner(a.width, a.height, &a.luma(), &b.luma(), params)
+        self.flow_inner(
+            a.width,
+            a.height,
+            [&a.luma(), &b.luma()],
+            [&a.pixels, &b.pixels],
+            params,
+        )
     }
 
     /// Dense flow of two grey images (values in [0, 1]).
@@ -1410,15 +1553,17 @@ impl Renderer {
                 b.len()
             )));
         }
-        self.flow_inner(width, height, a, b, params)
+        // The occlusion fill compares colours: grey ones here.
+        let grey = |l: &[f32]| -> Vec<[f32; 4]> { l.iter().map(|&v| [v, v, v, 1.0]).collect() };
+        self.flow_inner(width, height, [a, b], [&grey(a), &grey(b)], params)
     }
 
     fn flow_inner(
         &self,
         width: u32,
         height: u32,
-        luma_a: &[f32],
-        luma_b: &[f32],
+        [luma_a, luma_b]: [&[f32]; 2],
+        colour: [&[[f32; 4]]; 2],
         params: &FlowParams,
     ) -> Result<FlowOutput> {
         params.validate()?;
@@ -1439,13 +1584,17 @@ impl Renderer {
         };
         let mut host = passes.host.lock().unwrap_or_else(|p| p.into_inner());
         if host.as_ref().map(|h| h.size) != Some((width, height)) {
-            *host = Some(HostIo::new(gpu, &passes.fb_check, width, height));
+            *host = Some(HostIo::new(gpu, width, height));
         }
         let io = host.as_mut().expect("just made");
         gpu.queue
             .write_buffer(&io.luma[0], 0, bytemuck::cast_slice(&luma_a));
         gpu.queue
             .write_buffer(&io.luma[1], 0, bytemuck::cast_slice(&luma_b));
+        for (buffer, pixels) in io.colour.iter().zip(colour) {
+            gpu.queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(pixels));
+        }
         io.timer.reset();
         let mut encoder = gpu
             .device
@@ -1457,6 +1606,11 @@ impl Renderer {
             backward: &io.flow[1],
             confidence_forward: &io.confidence[0],
             confidence_backward: &io.confidence[1],
+            colour: [&io.colour[0], &io.colour[1]],
+            // The confidence is scaled by texture as well (a flat area's two directions agree
+            // on a wrong answer), so below 1/e it marks weak texture as much as occlusion: the
+            // masks come from the plain forward–backward check instead.
+            consistency: Some([&io.consistency[0], &io.consistency[1]]),
         };
         passes.record_into(
             gpu,
@@ -1469,29 +1623,6 @@ impl Renderer {
             Some(&mut io.timer),
             &targets,
         )?;
-        // The confidence is scaled by texture as well (a flat area's two directions agree on a
-        // wrong answer), so below 1/e it marks weak texture as much as occlusion: the masks
-        // come from the plain forward–backward error of the final flows instead.
-        let check = FlowLevelParams {
-            width,
-            height,
-            fb_threshold: params.fb_threshold,
-            count: 0,
-            ..Default::default()
-        };
-        gpu.queue
-            .write_buffer(&io.consistency_params, 0, bytemuck::bytes_of(&check));
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("flow occlusion check"),
-                timestamp_writes: io.timer.pass_writes("flow occlusion check"),
-            });
-            pass.set_pipeline(&passes.fb_check);
-            for bind in &io.consistency_binds {
-                pass.set_bind_group(0, bind, &[]);
-                pass.dispatch_workgroups(groups(width, 8), groups(height, 8), 1);
-            }
-        }
         io.timer.resolve(&mut encoder);
         gpu.queue.submit([encoder.finish()]);
         // The results first: their readback is what fails on a GPU error (the timer's only warns).
@@ -1525,18 +1656,17 @@ impl Renderer {
 struct HostIo {
     size: (u32, u32),
     luma: [wgpu::Buffer; 2],
+    /// RGBA of A and B for the occlusion fill.
+    colour: [wgpu::Buffer; 2],
     flow: [wgpu::Buffer; 2],
     confidence: [wgpu::Buffer; 2],
-    /// The occlusion masks' own forward–backward check of the final flows, without the texture
-    /// factor the confidence carries: exp(−(e/threshold)²), 0 where the match leaves the image.
+    /// The occlusion masks' forward–backward agreement ([`FlowTargets::consistency`]).
     consistency: [wgpu::Buffer; 2],
-    consistency_params: wgpu::Buffer,
-    consistency_binds: [wgpu::BindGroup; 2],
     timer: Timer,
 }
 
 impl HostIo {
-    fn new(gpu: &Gpu, fb_check: &wgpu::ComputePipeline, width: u32, height: u32) -> Self {
+    fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
         let n = width as u64 * height as u64;
         let flow = [
             gpu.storage_buffer("flow forward", n * 8),
@@ -1546,28 +1676,15 @@ impl HostIo {
             gpu.storage_buffer("flow consistency forward", n * 4),
             gpu.storage_buffer("flow consistency backward", n * 4),
         ];
-        let consistency_params =
-            gpu.uniform_buffer("flow consistency params", &FlowLevelParams::default());
-        // The check reads no structure tensor without its texture factor, but binds one.
-        let no_tensor = gpu.storage_buffer("flow consistency no tensor", 16);
-        let consistency_binds = [0, 1].map(|d| {
-            gpu.bind_buffers(
-                &format!("flow consistency {d}"),
-                fb_check,
-                &[
-                    &consistency_params,
-                    &flow[d],
-                    &flow[1 - d],
-                    &consistency[d],
-                    &no_tensor,
-                ],
-            )
-        });
         Self {
             size: (width, height),
             luma: [
                 gpu.storage_buffer("flow luma A", n * 4),
                 gpu.storage_buffer("flow luma B", n * 4),
+            ],
+            colour: [
+                gpu.storage_buffer("flow colour A", n * 16),
+                gpu.storage_buffer("flow colour B", n * 16),
             ],
             flow,
             confidence: [
@@ -1575,8 +1692,6 @@ impl HostIo {
                 gpu.storage_buffer("flow confidence backward", n * 4),
             ],
             consistency,
-            consistency_params,
-            consistency_binds,
             timer: Timer::new(gpu, 512),
         }
     }

@@ -3,7 +3,7 @@
 //! (border clamp, no observation where the target leaves the image, normalised Gaussian window,
 //! the solve's brightness-offset compensation, regularised solve, step clamp), and the variational
 //! refinement of flow_variational_prepare, flow_variational_links and flow_variational_relax,
-//! the flat-area prior and the epipolar aperture correction.
+//! the flat-area prior, the epipolar aperture correction and the occlusion fill.
 
 use super::{
     FlowParams, VARIATIONAL_EPS_DATA, VARIATIONAL_EPS_SMOOTH, VARIATIONAL_OMEGA,
@@ -278,6 +278,90 @@ pub fn cpu_variational(
         }
     }
     flow
+}
+
+/// The occlusion fill of shaders/flow_occlusion_fill.wgsl after flow_fb_check's plain
+/// forward–backward check of both directions: `[A→B, B→A]` filled, from the final flows and the
+/// RGBA colours of A and B, with the GPU's order of directions and its tie rule.
+pub fn cpu_occlusion_fill(
+    flows: [&[[f32; 2]]; 2],
+    colours: [&[[f32; 4]]; 2],
+    w: u32,
+    h: u32,
+    fb_threshold: f32,
+) -> [Vec<[f32; 2]>; 2] {
+    let radius = super::occlusion_fill_params(w, h).radius as i64;
+    let idx = |x: i64, y: i64| (y * w as i64 + x) as usize;
+    let occluded = |d: usize| -> Vec<bool> {
+        let (f, g) = (flows[d], flows[1 - d]);
+        (0..h as i64)
+            .flat_map(|y| (0..w as i64).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let v = f[idx(x, y)];
+                let (qx, qy) = (x as f32 + 0.5 + v[0], y as f32 + 0.5 + v[1]);
+                if !inside_image(qx, qy, w, h) {
+                    return false;
+                }
+                let (sx, sy) = (qx - 0.5, qy - 0.5);
+                let (x0, y0) = (sx.floor(), sy.floor());
+                let (ax, ay) = (sx - x0, sy - y0);
+                let (x0, y0) = (x0 as i64, y0 as i64);
+                let lerp = |p: [f32; 2], q: [f32; 2], t: f32| {
+                    [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]
+                };
+                let top = lerp(at(g, w, h, x0, y0), at(g, w, h, x0 + 1, y0), ax);
+                let bottom = lerp(at(g, w, h, x0, y0 + 1), at(g, w, h, x0 + 1, y0 + 1), ax);
+                let back = lerp(top, bottom, ay);
+                let e = (v[0] + back[0]).hypot(v[1] + back[1]) / fb_threshold;
+                (-(e * e)).exp() < super::OCCLUDED_BELOW
+            })
+            .collect()
+    };
+    let masks = [occluded(0), occluded(1)];
+    [0, 1].map(|d| {
+        let (flow, colour, mask) = (flows[d], colours[d], &masks[d]);
+        let mut out = flow.to_vec();
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let i = idx(x, y);
+                if !mask[i] {
+                    continue;
+                }
+                let own = colour[i];
+                let mut best: Option<(f32, [f32; 2])> = None;
+                for (dx, dy) in [
+                    (1, 0),
+                    (-1, 0),
+                    (0, 1),
+                    (0, -1),
+                    (1, 1),
+                    (-1, -1),
+                    (1, -1),
+                    (-1, 1),
+                ] {
+                    let found = (1..=radius)
+                        .map(|k| (x + dx * k, y + dy * k))
+                        .take_while(|&(px, py)| {
+                            px >= 0 && py >= 0 && px < w as i64 && py < h as i64
+                        })
+                        .map(|(px, py)| idx(px, py))
+                        .find(|&j| !mask[j]);
+                    if let Some(j) = found {
+                        let c = colour[j];
+                        let distance =
+                            (c[0] - own[0]).abs() + (c[1] - own[1]).abs() + (c[2] - own[2]).abs();
+                        if best.is_none_or(|(b, _)| distance < b) {
+                            best = Some((distance, flow[j]));
+                        }
+                    }
+                }
+                if let Some((_, v)) = best {
+                    out[i] = v;
+                }
+            }
+        }
+        out
+    })
 }
 
 /// The flat-area prior of flow_flat_cells, flow_flat_spread and flow_flat_apply on a

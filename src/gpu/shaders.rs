@@ -52,6 +52,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/flow_epipolar_project.wgsl"),
     ),
     (
+        "flow_occlusion_fill",
+        include_str!("../../shaders/flow_occlusion_fill.wgsl"),
+    ),
+    (
         "flow_flat_cells",
         include_str!("../../shaders/flow_flat_cells.wgsl"),
     ),
