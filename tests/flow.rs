@@ -657,32 +657,35 @@ fn gpu_epipolar_correction_matches_reference() {
         );
         // A vector at one of the thresholds may fall either side (f32 sums on the GPU, f64 in
         // the reference): a few pixels may differ, the rest agree to rounding.
-        let differ = after
-            .vectors
-            .iter()
-            .zip(&reference)
-            .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 1e-3)
-            .count();
-        eprintln!(
-            "{label}: {differ} of {} vectors differ from the reference",
-            reference.len()
-        );
-        assert!(
-            differ as f64 <= 0.002 * reference.len() as f64,
-            "{label}: {differ} of {} vectors differ from the reference",
-            reference.len()
-        );
-        let moved = before
-            .vectors
-            .iter()
-            .zip(&reference)
-            .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 0.1)
-            .count();
+        assert_nearly_all_match(label, &after.vectors, &reference, 1e-3);
+        let moved = count_apart(&before.vectors, &reference, 0.1);
         assert!(
             moved as f64 >= 0.01 * reference.len() as f64,
             "{label}: the correction moved only {moved} vectors"
         );
     }
+}
+
+/// How many vectors of `a` and `b` differ by more than `by` px in either component.
+fn count_apart(a: &[[f32; 2]], b: &[[f32; 2]], by: f32) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(p, q)| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > by)
+        .count()
+}
+
+/// At most 0.2 % of the GPU's vectors differ from the reference's by more than `by` px.
+fn assert_nearly_all_match(label: &str, gpu: &[[f32; 2]], reference: &[[f32; 2]], by: f32) {
+    let differ = count_apart(gpu, reference, by);
+    eprintln!(
+        "{label}: {differ} of {} vectors differ from the reference",
+        reference.len()
+    );
+    assert!(
+        differ as f64 <= 0.002 * reference.len() as f64,
+        "{label}: {differ} of {} vectors differ from the reference",
+        reference.len()
+    );
 }
 
 /// The default flow of `a` → `b`, with or without the epipolar correction.
@@ -784,31 +787,10 @@ fn gpu_occlusion_fill_matches_reference() {
         ("A→B", &without.forward, &with.forward, &reference[0]),
         ("B→A", &without.backward, &with.backward, &reference[1]),
     ] {
-        let far =
-            |p: &[f32; 2], q: &[f32; 2], by: f32| (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > by;
         // A pixel right at the check's threshold may fall either side (exp on the GPU and on
         // the host): a few may differ, the rest are copies of the same vectors.
-        let differ = after
-            .vectors
-            .iter()
-            .zip(reference)
-            .filter(|(p, q)| far(p, q, 1e-4))
-            .count();
-        eprintln!(
-            "{label}: {differ} of {} vectors differ from the reference",
-            reference.len()
-        );
-        assert!(
-            differ as f64 <= 0.002 * reference.len() as f64,
-            "{label}: {differ} of {} vectors differ from the reference",
-            reference.len()
-        );
-        let filled = before
-            .vectors
-            .iter()
-            .zip(reference)
-            .filter(|(p, q)| far(p, q, 0.5))
-            .count();
+        assert_nearly_all_match(label, &after.vectors, reference, 1e-4);
+        let filled = count_apart(&before.vectors, reference, 0.5);
         assert!(
             filled as f64 >= 0.01 * reference.len() as f64,
             "{label}: the fill changed only {filled} vectors"

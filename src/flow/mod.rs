@@ -18,9 +18,9 @@
 //! pair is rigid, vectors on edges and thin lines move along their structure onto their epipolar
 //! line ([`FlowParams::epipolar`]); last, pixels occluded in the other view take the flow of a
 //! neighbour of their own colour ([`FlowParams::occlusion_fill`]). Window sums, fill and
-//! upsampling produce four pixels per invocation: on lavapipe the per-invocation and per-load costs dominate. Everything is
-//! recorded into the caller's encoder; [`Renderer::flow`] is a host wrapper (upload, record,
-//! read back).
+//! upsampling produce four pixels per invocation: on lavapipe the per-invocation and per-load
+//! costs dominate. Everything is recorded into the caller's encoder; [`Renderer::flow`] is a host
+//! wrapper (upload, record, read back).
 
 pub mod reference;
 mod sparse;
