@@ -44,6 +44,11 @@ const MAX_THRESHOLDS: usize = 8;
 /// wires) then fills it to just above half of its own peak (`thin`), so half would merge it
 /// into the background.
 const VALLEY_DEPTH: f64 = 0.7;
+/// A local maximum of the smoothed parallax histogram whose valleys on both sides stay above
+/// this share of its own height is a wiggle in the in-between parallax, not a layer: judged as
+/// one, both its valleys would be shallow relative to it, and the deep valley it sits in (the
+/// boundary between its neighbours) would be lost (`layers` at 160×120 lost its post that way).
+const WIGGLE_FLOOR: f64 = 0.9;
 
 /// What to synthesise and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -256,8 +261,9 @@ pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
 
 /// Thresholds between depth layers from the parallax histogram: the deepest point between each
 /// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
-/// `min_fraction` of the pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak.
-/// At most `MAX_THRESHOLDS` (8; the deepest valleys), ascending.
+/// `min_fraction` of the pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak,
+/// after dropping the wiggles (`WIGGLE_FLOOR`). At most `MAX_THRESHOLDS` (8; the deepest
+/// valleys), ascending.
 pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
     let k = counts.len();
     let total: f64 = counts.iter().map(|&c| c as f64).sum();
@@ -299,12 +305,34 @@ pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> 
                 && mass_near(i) >= min_fraction as f64 * total
         })
         .collect();
+    // The deepest point between two peaks and its height.
+    let valley = |p: usize, q: usize| -> (usize, f64) {
+        (p..=q)
+            .map(|i| (i, smooth[i]))
+            .fold((p, f64::MAX), |acc, x| if x.1 < acc.1 { x } else { acc })
+    };
+    // Wiggles go first, the lowest first, until none is left.
+    let mut peaks = peaks;
+    loop {
+        let wiggle = (1..peaks.len().saturating_sub(1))
+            .filter(|&j| {
+                let floor = valley(peaks[j - 1], peaks[j])
+                    .1
+                    .min(valley(peaks[j], peaks[j + 1]).1);
+                floor >= WIGGLE_FLOOR * smooth[peaks[j]]
+            })
+            .min_by(|&a, &b| smooth[peaks[a]].total_cmp(&smooth[peaks[b]]));
+        match wiggle {
+            Some(j) => {
+                peaks.remove(j);
+            }
+            None => break,
+        }
+    }
     let mut valleys: Vec<(f64, usize)> = Vec::new();
     for pair in peaks.windows(2) {
         let (p, q) = (pair[0], pair[1]);
-        let (v, depth) = (p..=q)
-            .map(|i| (i, smooth[i]))
-            .fold((p, f64::MAX), |acc, x| if x.1 < acc.1 { x } else { acc });
+        let (v, depth) = valley(p, q);
         let lower = smooth[p].min(smooth[q]);
         if depth < VALLEY_DEPTH * lower {
             valleys.push((depth / lower, v));
@@ -734,6 +762,29 @@ mod tests {
         assert_eq!(t.len(), 1, "{t:?}");
         assert!(t[0] > 11.0 && t[0] < 30.0, "{t:?}");
         assert!(histogram_median(&[0, 0], 0.0, 1.0).is_none());
+    }
+
+    #[test]
+    fn a_wiggle_between_layers_does_not_hide_their_valley() {
+        // Two layers over a floor of in-between parallax (estimated flow smears boundaries),
+        // with a wiggle on the floor: both of its valleys are shallow relative to it, which
+        // must not hide the deep valley between the layers.
+        let mut counts = vec![0u32; 400];
+        for c in &mut counts[100..300] {
+            *c = 10;
+        }
+        for c in &mut counts[100..110] {
+            *c = 50;
+        }
+        for c in &mut counts[300..305] {
+            *c = 40;
+        }
+        for c in &mut counts[250..253] {
+            *c = 11;
+        }
+        let t = layer_thresholds(&counts, 0.0, 40.0, 0.01);
+        assert_eq!(t.len(), 1, "{t:?}");
+        assert!(t[0] > 11.0 && t[0] < 30.0, "{t:?}");
     }
 
     #[test]
