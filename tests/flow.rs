@@ -763,8 +763,13 @@ fn epipolar_correction_leaves_independent_motion_alone() {
     assert_eq!(off.backward.vectors, on.backward.vectors);
 }
 
-#[test]
-fn gpu_occlusion_fill_matches_reference() {
+/// `moving` at 320×240 (fast movers over a still background: wide bands of each view are
+/// hidden in the other) and its default flows without and with the occlusion fill.
+fn moving_flows_without_and_with_fill() -> (
+    closeup::scene::RenderedScene,
+    closeup::flow::FlowOutput,
+    closeup::flow::FlowOutput,
+) {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
@@ -772,9 +777,16 @@ fn gpu_occlusion_fill_matches_reference() {
         occlusion_fill,
         ..FlowParams::default()
     };
-    // The fill is the last step: without it the flows are the fill's input.
     let without = r.flow(a, b, &params(false)).unwrap();
     let with = r.flow(a, b, &params(true)).unwrap();
+    (scene, without, with)
+}
+
+#[test]
+fn gpu_occlusion_fill_matches_reference() {
+    // The fill is the last step: without it the flows are the fill's input.
+    let (scene, without, with) = moving_flows_without_and_with_fill();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
     let (w, h) = (a.width, a.height);
     let reference = cpu_occlusion_fill(
         [&without.forward.vectors, &without.backward.vectors],
@@ -800,18 +812,10 @@ fn gpu_occlusion_fill_matches_reference() {
 
 #[test]
 fn occlusion_fill_gives_occluded_pixels_their_surface_motion() {
-    let r = common::renderer();
-    // Fast movers over a still background: wide bands of each view are hidden in the other.
-    let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
-    let (a, b) = (&scene.views[0], &scene.views[4]);
-    let (w, h) = (a.width as usize, a.height as usize);
-    let params = |occlusion_fill| FlowParams {
-        occlusion_fill,
-        ..FlowParams::default()
-    };
-    let (off, on) = (
-        r.flow(a, b, &params(false)).unwrap(),
-        r.flow(a, b, &params(true)).unwrap(),
+    let (scene, off, on) = moving_flows_without_and_with_fill();
+    let (w, h) = (
+        scene.views[0].width as usize,
+        scene.views[0].height as usize,
     );
     for (label, truth, hidden, off, on) in [
         (
