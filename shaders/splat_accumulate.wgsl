@@ -23,7 +23,8 @@
 @group(0) @binding(7) var<storage, read_write> accum_colour_a: array<atomic<u32>>;
 @group(0) @binding(8) var<storage, read_write> accum_colour_b: array<atomic<u32>>;
 @group(0) @binding(9) var<storage, read_write> accum_weights: array<atomic<u32>>;
-// Target mode only: per source pixel of A / of B, (target x, target y, magnification, unused).
+// Target mode (entry point `targets`) only: per source pixel of A / of B, (target x, target y,
+// magnification, unused).
 @group(0) @binding(10) var<storage, read> targets_a: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> targets_b: array<vec4<f32>>;
 
@@ -124,46 +125,43 @@ fn sample_source(image: u32, pos: vec2<f32>) -> vec4<f32> {
     return top + (bottom - top) * a.y;
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+// The splat's own pixel of A (id.z = 0) or B (1): its colour and depth key; `splatted` is false
+// where that image takes no part or the invocation lies outside the image.
+struct Source {
+    colour: vec4<f32>,
+    key: u32,
+    splatted: bool,
+}
+
+fn source(id: vec3<u32>) -> Source {
     let w = params.width;
     let h = params.height;
     if id.x >= w || id.y >= h || id.z > 1u {
-        return;
+        return Source(vec4<f32>(0.0), 0u, false);
+    }
+    if (id.z == 0u && params.use_a == 0u) || (id.z == 1u && params.use_b == 0u) {
+        return Source(vec4<f32>(0.0), 0u, false);
     }
     let i = id.y * w + id.x;
-    if (id.z == 0u && params.use_a == 0u) || (id.z == 1u && params.use_b == 0u) {
-        return;
-    }
     var colour: vec4<f32>;
     if id.z == 0u {
         colour = image_a[i];
     } else {
         colour = image_b[i];
     }
-    let key = keys[id.z * w * h + i];
-    if params.target_mode != 0u {
-        let dst = select(targets_b[i], targets_a[i], id.z == 0u);
-        let m = dst.z;
-        let sub = sub_samples(m);
-        let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
-        if sub == 1u {
-            accumulate(dst.xy, p, m, colour, key, id.z);
-            return;
-        }
-        for (var v = 0u; v < sub; v++) {
-            for (var u = 0u; u < sub; u++) {
-                let d = sub_offset(u, v, sub);
-                // Resampling samples the source itself later: no colour needed here.
-                var c = colour;
-                if params.resample == 0u {
-                    c = sample_source(id.z, p + d);
-                }
-                accumulate(dst.xy + m * d, p + d, m, c, key, id.z);
-            }
-        }
+    return Source(colour, keys[id.z * w * h + i], true);
+}
+
+// Views: each pixel lands at p + scale·F(p). A separate entry point from the close-up's, not a
+// branch on a uniform: on lavapipe the close-up's sub-sample loops in the same function halve
+// this one's speed even where they are never entered.
+@compute @workgroup_size(8, 8, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = source(id);
+    if !s.splatted {
         return;
     }
+    let i = id.y * params.width + id.x;
     let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
     var pos = p;
     if id.z == 0u {
@@ -171,5 +169,39 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     } else {
         pos += params.scale_b * flow_ba[i];
     }
-    accumulate(pos, p, 1.0, colour, key, id.z);
+    accumulate(pos, p, 1.0, s.colour, s.key, id.z);
+}
+
+// Close-up (target mode): each pixel lands at its per-pixel target, as sub-samples spread over its
+// magnified footprint.
+@compute @workgroup_size(8, 8, 1)
+fn targets(@builtin(global_invocation_id) id: vec3<u32>) {
+    let s = source(id);
+    if !s.splatted {
+        return;
+    }
+    // Kept in this entry point's bindings so that both take the same buffers in the same order
+    // (the host binds them by position).
+    _ = &flow_ab;
+    _ = &flow_ba;
+    let i = id.y * params.width + id.x;
+    let dst = select(targets_b[i], targets_a[i], id.z == 0u);
+    let m = dst.z;
+    let sub = sub_samples(m);
+    let p = vec2<f32>(f32(id.x) + 0.5, f32(id.y) + 0.5);
+    if sub == 1u {
+        accumulate(dst.xy, p, m, s.colour, s.key, id.z);
+        return;
+    }
+    for (var v = 0u; v < sub; v++) {
+        for (var u = 0u; u < sub; u++) {
+            let d = sub_offset(u, v, sub);
+            // Resampling samples the source itself later: no colour needed here.
+            var c = s.colour;
+            if params.resample == 0u {
+                c = sample_source(id.z, p + d);
+            }
+            accumulate(dst.xy + m * d, p + d, m, c, s.key, id.z);
+        }
+    }
 }

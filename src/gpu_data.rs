@@ -211,8 +211,6 @@ pub struct ViewPassParams {
     pub depth_min_weight: f32,
     pub vis_abs: f32,
     pub vis_rel: f32,
-    /// 0: splat by the scaled flow (views); 1: splat to a per-pixel targets buffer (close-up).
-    pub target_mode: u32,
     /// Both images opaque: the alpha accumulator is skipped.
     pub opaque: u32,
     /// How much the flow's confidence scales an image's fusion weight (0: not at all; the
@@ -220,7 +218,7 @@ pub struct ViewPassParams {
     pub fusion_confidence: f32,
     /// 0: accumulate colour; 1: accumulate the map back to the source and sample it bicubic.
     pub resample: u32,
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 4],
 }
 const _: () = assert!(std::mem::size_of::<ViewPassParams>() == 80);
 

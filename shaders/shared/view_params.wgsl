@@ -16,9 +16,6 @@ struct ViewPassParams {
     depth_min_weight: f32,
     vis_abs: f32,
     vis_rel: f32,
-    // 0: splat to p + scale·F (views); 1: splat to the per-pixel targets buffer (close-up),
-    // each source pixel as a grid of sub-samples covering its magnified footprint.
-    target_mode: u32,
     // Both images have alpha 1 everywhere: alpha is not accumulated (fusion writes 1).
     opaque: u32,
     // How much the flow's confidence scales an image's fusion weight (0: not at all; the
@@ -31,6 +28,7 @@ struct ViewPassParams {
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 // Fixed-point scale of the colour·weight accumulators: 2^14 leaves room for 2^18 full-weight

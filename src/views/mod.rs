@@ -276,14 +276,16 @@ pub struct ViewPasses {
     key_range_rows: wgpu::ComputePipeline,
     key_range_columns: wgpu::ComputePipeline,
     pack_images: wgpu::ComputePipeline,
+    /// Splat passes by the scaled flow (views) and, as separate entry points (see
+    /// shaders/splat_accumulate.wgsl), to per-pixel targets (close-up).
     depth: wgpu::ComputePipeline,
+    depth_targets: wgpu::ComputePipeline,
     accumulate: wgpu::ComputePipeline,
+    accumulate_targets: wgpu::ComputePipeline,
     fuse: wgpu::ComputePipeline,
     transfer: wgpu::ComputePipeline,
     holes_down: wgpu::ComputePipeline,
     holes_up: wgpu::ComputePipeline,
-    /// Bound in place of the targets buffer when splatting by the scaled flow (never read).
-    no_targets: wgpu::Buffer,
     pool: Mutex<Vec<PoolEntry>>,
     /// Timestamps of `views_from_flow`, reused from call to call.
     timer: Mutex<Timer>,
@@ -297,12 +299,13 @@ impl PassSet for ViewPasses {
             key_range_columns: gpu.compute_pipeline("splat_key_range", "columns")?,
             pack_images: gpu.compute_pipeline("views_pack_images", "main")?,
             depth: gpu.compute_pipeline("splat_depth", "main")?,
+            depth_targets: gpu.compute_pipeline("splat_depth", "targets")?,
             accumulate: gpu.compute_pipeline("splat_accumulate", "main")?,
+            accumulate_targets: gpu.compute_pipeline("splat_accumulate", "targets")?,
             fuse: gpu.compute_pipeline("fuse_views", "main")?,
             transfer: gpu.compute_pipeline("fuse_colour_transfer", "main")?,
             holes_down: gpu.compute_pipeline("holes_down", "main")?,
             holes_up: gpu.compute_pipeline("holes_up", "main")?,
-            no_targets: gpu.storage_buffer("views no targets", 16),
             pool: Mutex::new(Vec::new()),
             timer: Mutex::new(Timer::new(gpu, 64)),
         })
@@ -671,41 +674,32 @@ impl ViewPasses {
         let n = w as u64 * h as u64;
         let (gx, gy) = (groups(w, 8), groups(h, 8));
         let mut gpu_params = params.gpu_params(w, h, t);
-        gpu_params.target_mode = targets.is_some() as u32;
         gpu_params.opaque = inputs.opaque as u32;
-        let [targets_a, targets_b] = targets.unwrap_or([&self.no_targets, &self.no_targets]);
+        let (depth_pipeline, accumulate_pipeline) = match targets {
+            Some(_) => (&self.depth_targets, &self.accumulate_targets),
+            None => (&self.depth, &self.accumulate),
+        };
         let u = gpu.uniform_buffer("views params", &gpu_params);
-        let depth_bind = gpu.bind_buffers(
-            "splat_depth",
-            &self.depth,
-            &[
-                &u,
-                inputs.flow_ab,
-                inputs.flow_ba,
-                &r.keys,
-                &r.depth,
-                targets_a,
-                targets_b,
-            ],
-        );
-        let accum_bind = gpu.bind_buffers(
-            "splat_accumulate",
-            &self.accumulate,
-            &[
-                &u,
-                inputs.image_a,
-                inputs.image_b,
-                inputs.flow_ab,
-                inputs.flow_ba,
-                &r.keys,
-                &r.depth,
-                &r.accum_colour_a,
-                &r.accum_colour_b,
-                &r.accum_weights,
-                targets_a,
-                targets_b,
-            ],
-        );
+        let mut depth_buffers = vec![&u, inputs.flow_ab, inputs.flow_ba, &r.keys, &r.depth];
+        let mut accum_buffers = vec![
+            &u,
+            inputs.image_a,
+            inputs.image_b,
+            inputs.flow_ab,
+            inputs.flow_ba,
+            &r.keys,
+            &r.depth,
+            &r.accum_colour_a,
+            &r.accum_colour_b,
+            &r.accum_weights,
+        ];
+        // The targets are the last bindings, used by the `targets` entry points alone.
+        if let Some(targets) = targets {
+            depth_buffers.extend(targets);
+            accum_buffers.extend(targets);
+        }
+        let depth_bind = gpu.bind_buffers("splat_depth", depth_pipeline, &depth_buffers);
+        let accum_bind = gpu.bind_buffers("splat_accumulate", accumulate_pipeline, &accum_buffers);
         let fuse_bind = gpu.bind_buffers(
             "fuse_views",
             &self.fuse,
@@ -737,13 +731,13 @@ impl ViewPasses {
         // One compute pass per stage, so each gets its own timestamps.
         {
             let mut pass = timed_pass(encoder, "views splat depth", timer.as_deref_mut());
-            pass.set_pipeline(&self.depth);
+            pass.set_pipeline(depth_pipeline);
             pass.set_bind_group(0, &depth_bind, &[]);
             pass.dispatch_workgroups(gx, gy, 2);
         }
         {
             let mut pass = timed_pass(encoder, "views splat accumulate", timer.as_deref_mut());
-            pass.set_pipeline(&self.accumulate);
+            pass.set_pipeline(accumulate_pipeline);
             pass.set_bind_group(0, &accum_bind, &[]);
             pass.dispatch_workgroups(gx, gy, 2);
         }
