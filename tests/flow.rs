@@ -688,29 +688,32 @@ fn assert_nearly_all_match(label: &str, gpu: &[[f32; 2]], reference: &[[f32; 2]]
     );
 }
 
-/// The default flow of `a` → `b`, with or without the epipolar correction.
+/// The default flow of `a` → `b` (LK stopping at the first level of at most `max_work_pixels`),
+/// with or without the epipolar correction.
 fn flow_with_epipolar(
     r: &closeup::Renderer,
     a: &Image,
     b: &Image,
     epipolar: bool,
+    max_work_pixels: u32,
 ) -> closeup::flow::FlowOutput {
     let params = FlowParams {
         epipolar,
+        max_work_pixels,
         ..FlowParams::default()
     };
     r.flow(a, b, &params).unwrap()
 }
 
-#[test]
-fn epipolar_correction_recovers_the_motion_along_thin_structures() {
+/// On `thin` at `w`×`h`: the AEPE of the wires and poles (pixels visible in both views
+/// (geometrically: the scene's occlusion mask also marks the mixed pixels of 1 px wires) moving
+/// more than 2 px beyond the background, the median motion) and of all visible pixels, without
+/// and with the epipolar correction, and how many near pixels there are.
+fn epipolar_errors_on_thin(w: u32, h: u32, max_work_pixels: u32) -> [f64; 5] {
     let r = common::renderer();
-    let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
+    let scene = closeup::scene::render_scene("thin", w, h).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
     let truth = &scene.flow_01;
-    // The wires and poles: pixels visible in both views (geometrically: the scene's occlusion
-    // mask also marks the mixed pixels of 1 px wires) moving more than 2 px beyond the
-    // background (the median motion).
     let mut speeds: Vec<f32> = truth.vectors.iter().map(|v| v[0].hypot(v[1])).collect();
     speeds.sort_by(f32::total_cmp);
     let background = speeds[speeds.len() / 2];
@@ -721,7 +724,7 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
         .map(|(v, &occluded)| !occluded && v[0].hypot(v[1]) > background + 2.0)
         .collect();
     let errors = |epipolar| {
-        let out = flow_with_epipolar(r, a, b, epipolar);
+        let out = flow_with_epipolar(r, a, b, epipolar, max_work_pixels);
         let (mut sum, mut count) = (0.0f64, 0usize);
         for ((e, t), &n) in out.forward.vectors.iter().zip(&truth.vectors).zip(&near) {
             if n {
@@ -735,10 +738,35 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
     let (near_off, all_off, count) = errors(false);
     let (near_on, all_on, _) = errors(true);
     eprintln!(
-        "thin 320x240: AEPE of {count} near pixels {near_off:.3} -> {near_on:.3} px, \
-         of all visible {all_off:.4} -> {all_on:.4} px"
+        "thin {w}x{h}, LK up to {max_work_pixels} px: AEPE of {count} near pixels \
+         {near_off:.3} -> {near_on:.3} px, of all visible {all_off:.4} -> {all_on:.4} px"
     );
-    assert!(count > 500, "only {count} near pixels");
+    [near_off, near_on, all_off, all_on, count as f64]
+}
+
+#[test]
+fn epipolar_correction_recovers_the_motion_along_thin_structures() {
+    let [near_off, near_on, all_off, all_on, count] =
+        epipolar_errors_on_thin(320, 240, FlowParams::default().max_work_pixels);
+    assert!(count > 500.0, "only {count} near pixels");
+    assert!(
+        near_on < 0.8 * near_off,
+        "near structures: {near_off} -> {near_on} px"
+    );
+    assert!(
+        all_on < all_off,
+        "all visible pixels: {all_off} -> {all_on} px"
+    );
+}
+
+/// With LK at half resolution the correction gets an upsampled flow, its noise twice as many
+/// pixels, and its estimate's thresholds follow (`epipolar_params`' work scale): it must still
+/// run and help there. (`thin` is clean enough that its gate opened with the full-resolution
+/// thresholds too, 2.657 -> 0.953 px; the real pair that shut it is in `epipolar_params`' doc.)
+#[test]
+fn epipolar_correction_runs_on_a_flow_solved_at_half_resolution() {
+    let [near_off, near_on, all_off, all_on, count] = epipolar_errors_on_thin(640, 480, 100_000);
+    assert!(count > 2000.0, "only {count} near pixels");
     assert!(
         near_on < 0.8 * near_off,
         "near structures: {near_off} -> {near_on} px"
@@ -756,8 +784,8 @@ fn epipolar_correction_leaves_independent_motion_alone() {
     let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
     let (off, on) = (
-        flow_with_epipolar(r, a, b, false),
-        flow_with_epipolar(r, a, b, true),
+        flow_with_epipolar(r, a, b, false, FlowParams::default().max_work_pixels),
+        flow_with_epipolar(r, a, b, true, FlowParams::default().max_work_pixels),
     );
     assert_eq!(off.forward.vectors, on.forward.vectors);
     assert_eq!(off.backward.vectors, on.backward.vectors);

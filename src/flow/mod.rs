@@ -777,7 +777,8 @@ impl FlowPasses {
                 ),
             ]);
         }
-        let epipolar_grid = epipolar_params(sizes[0].0, sizes[0].1);
+        let work_scale = sizes[0].0 as f32 / sizes[finest].0 as f32;
+        let epipolar_grid = epipolar_params(sizes[0].0, sizes[0].1, work_scale);
         let epipolar_uniform = gpu.uniform_buffer("flow epipolar params", &epipolar_grid);
         for (d, dir) in dirs.iter_mut().enumerate() {
             let name = ["A→B", "B→A"][d];
@@ -1428,8 +1429,15 @@ pub(crate) fn occlusion_fill_params(width: u32, height: u32) -> OcclusionFillPar
 }
 
 /// The epipolar correction's parameters for a `width`×`height` flow (partial-sum grid and the
-/// thresholds documented in shaders/shared/epipolar_params.wgsl).
-pub(crate) fn epipolar_params(width: u32, height: u32) -> EpipolarParams {
+/// thresholds documented in shaders/shared/epipolar_params.wgsl) whose LK ran at a level
+/// `work_scale` times coarser (1 at full resolution, 2 at half). The estimate's distances to
+/// the epipolar lines (its reweighting scale and the consistency gate) measure the flow's noise,
+/// which the upsampling to full resolution scales with it: with fixed pixel thresholds the
+/// gate shut on every pair large enough to run LK at half resolution (Motorcycle upscaled ×2
+/// to 1482×1000: 0.25 px kept too few vectors consistent, non-occluded AEPE 2.576 px; scaled,
+/// 2.495; DIS-medium 2.441). The per-pixel move thresholds stay in full-resolution pixels
+/// (`min_perp` scaled too: 2.508).
+pub(crate) fn epipolar_params(width: u32, height: u32, work_scale: f32) -> EpipolarParams {
     let segments_x = width.div_ceil(EPIPOLAR_STRIDE).div_ceil(EPIPOLAR_SEGMENT);
     EpipolarParams {
         width,
@@ -1437,8 +1445,8 @@ pub(crate) fn epipolar_params(width: u32, height: u32) -> EpipolarParams {
         segments_x,
         segments: segments_x * height.div_ceil(EPIPOLAR_STRIDE),
         min_flow: 2.0,
-        scale_px: 0.1,
-        consistent_px: 0.25,
+        scale_px: 0.1 * work_scale,
+        consistent_px: 0.25 * work_scale,
         min_consistent: 0.6,
         min_perp: 0.15,
         min_coherence: 0.5,

@@ -459,7 +459,8 @@ pub fn cpu_epipolar(
     h: u32,
     flow: &[[f32; 2]],
 ) -> (Vec<[f32; 2]>, Option<Epipole>) {
-    let p = super::epipolar_params(w, h);
+    // The reference takes a full-resolution flow (LK at level 0).
+    let p = super::epipolar_params(w, h, 1.0);
     let n = (w * h) as usize;
     let mut products = vec![[0.0f32; 4]; n];
     for y in 0..h as i64 {
