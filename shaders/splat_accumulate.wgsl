@@ -66,23 +66,25 @@ fn accumulate(pos: vec2<f32>, src: vec2<f32>, m: f32, colour_in: vec4<f32>, key:
         }
         let base = u32(j) * 4u;
         let s = wt * ACCUM_SCALE;
+        // Both modes add their first three sums through the same atomics: on lavapipe a branch
+        // that the uniform never takes still costs much of what it would when taken.
+        var sums: vec3<u32>;
         if params.resample != 0u {
             // (Σ s'·dx, Σ s'·dy, Σ s') with a coarser weight s' so that the sums stay in u32
             // (see DISP_WEIGHT_SCALE); every tap that passes counts at least 1.
             let jc = vec2<f32>(f32(fp.x0 + i32(k & 1u)), f32(fp.y0 + i32(k >> 1u))) + vec2<f32>(0.5);
             let q = displacement_q(src, pos, jc, m);
             let sd = max(u32(round(wt * DISP_WEIGHT_SCALE)), 1u);
-            add_colour(image, base + 0u, sd * q.x);
-            add_colour(image, base + 1u, sd * q.y);
-            add_colour(image, base + 2u, sd);
+            sums = vec3<u32>(sd * q.x, sd * q.y, sd);
         } else {
-            add_colour(image, base + 0u, u32(round(colour.x * s)));
-            add_colour(image, base + 1u, u32(round(colour.y * s)));
-            add_colour(image, base + 2u, u32(round(colour.z * s)));
-            // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
-            if params.opaque == 0u {
-                add_colour(image, base + 3u, u32(round(colour.w * s)));
-            }
+            sums = vec3<u32>(round(colour.xyz * s));
+        }
+        add_colour(image, base + 0u, sums.x);
+        add_colour(image, base + 1u, sums.y);
+        add_colour(image, base + 2u, sums.z);
+        // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
+        if params.resample == 0u && params.opaque == 0u {
+            add_colour(image, base + 3u, u32(round(colour.w * s)));
         }
         let wbase = base + image * 2u;
         if params.fusion_confidence > 0.0 {
