@@ -705,11 +705,12 @@ fn flow_with_epipolar(
     r.flow(a, b, &params).unwrap()
 }
 
-/// On `thin` at `w`×`h`: the AEPE of the wires and poles (pixels visible in both views
-/// (geometrically: the scene's occlusion mask also marks the mixed pixels of 1 px wires) moving
-/// more than 2 px beyond the background, the median motion) and of all visible pixels, without
-/// and with the epipolar correction, and how many near pixels there are.
-fn epipolar_errors_on_thin(w: u32, h: u32, max_work_pixels: u32) -> [f64; 5] {
+/// On `thin` at `w`×`h`, with LK stopping at the first level of at most `max_work_pixels`: the
+/// epipolar correction must take the AEPE of the wires and poles (more than `min_near` pixels
+/// visible in both views (geometrically: the scene's occlusion mask also marks the mixed pixels
+/// of 1 px wires) moving more than 2 px beyond the background, the median motion) below 0.8
+/// times what it is without, and lower the AEPE of all visible pixels.
+fn assert_epipolar_correction_helps_on_thin(w: u32, h: u32, max_work_pixels: u32, min_near: usize) {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("thin", w, h).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
@@ -741,14 +742,7 @@ fn epipolar_errors_on_thin(w: u32, h: u32, max_work_pixels: u32) -> [f64; 5] {
         "thin {w}x{h}, LK up to {max_work_pixels} px: AEPE of {count} near pixels \
          {near_off:.3} -> {near_on:.3} px, of all visible {all_off:.4} -> {all_on:.4} px"
     );
-    [near_off, near_on, all_off, all_on, count as f64]
-}
-
-#[test]
-fn epipolar_correction_recovers_the_motion_along_thin_structures() {
-    let [near_off, near_on, all_off, all_on, count] =
-        epipolar_errors_on_thin(320, 240, FlowParams::default().max_work_pixels);
-    assert!(count > 500.0, "only {count} near pixels");
+    assert!(count > min_near, "only {count} near pixels");
     assert!(
         near_on < 0.8 * near_off,
         "near structures: {near_off} -> {near_on} px"
@@ -757,6 +751,11 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
         all_on < all_off,
         "all visible pixels: {all_off} -> {all_on} px"
     );
+}
+
+#[test]
+fn epipolar_correction_recovers_the_motion_along_thin_structures() {
+    assert_epipolar_correction_helps_on_thin(320, 240, FlowParams::default().max_work_pixels, 500);
 }
 
 /// With LK at half resolution the correction gets an upsampled flow, its noise twice as many
@@ -765,16 +764,7 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
 /// thresholds too, 2.657 -> 0.953 px; the real pair that shut it is in `epipolar_params`' doc.)
 #[test]
 fn epipolar_correction_runs_on_a_flow_solved_at_half_resolution() {
-    let [near_off, near_on, all_off, all_on, count] = epipolar_errors_on_thin(640, 480, 100_000);
-    assert!(count > 2000.0, "only {count} near pixels");
-    assert!(
-        near_on < 0.8 * near_off,
-        "near structures: {near_off} -> {near_on} px"
-    );
-    assert!(
-        all_on < all_off,
-        "all visible pixels: {all_off} -> {all_on} px"
-    );
+    assert_epipolar_correction_helps_on_thin(640, 480, 100_000, 2000);
 }
 
 #[test]
