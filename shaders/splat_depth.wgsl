@@ -10,7 +10,8 @@
 @group(0) @binding(2) var<storage, read> flow_ba: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read> keys: array<u32>;
 @group(0) @binding(4) var<storage, read_write> depth: array<atomic<u32>>;
-// Target mode (entry point `targets`) only: per source pixel of A / of B, (target x, target y, magnification, unused).
+// Target mode (entry point `targets`) only: per source pixel of A / of B, (target x, target y,
+// magnification, unused).
 @group(0) @binding(5) var<storage, read> targets_a: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> targets_b: array<vec4<f32>>;
 
