@@ -28,6 +28,15 @@
 @group(0) @binding(10) var<storage, read> targets_a: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> targets_b: array<vec4<f32>>;
 
+// The accumulation's modes, one pipeline each (`AccumulateMode` in src/views/mod.rs, keep in
+// sync): the host sets them from the same `ViewPassParams` it uploads. Constants rather than
+// branches on the uniform, because on lavapipe the sums a mode never adds still cost much of
+// what adding them would. RESAMPLE: `params.resample != 0`; ALPHA_SUM: the colour mode's alpha
+// sum (`params.opaque == 0`); CONFIDENCE_SUM: `params.fusion_confidence > 0`.
+override RESAMPLE: bool = true;
+override ALPHA_SUM: bool = false;
+override CONFIDENCE_SUM: bool = false;
+
 fn add_colour(image: u32, c: u32, value: u32) {
     if image == 0u {
         atomicAdd(&accum_colour_a[c], value);
@@ -66,10 +75,9 @@ fn accumulate(pos: vec2<f32>, src: vec2<f32>, m: f32, colour_in: vec4<f32>, key:
         }
         let base = u32(j) * 4u;
         let s = wt * ACCUM_SCALE;
-        // Both modes add their first three sums through the same atomics: on lavapipe a branch
-        // that the uniform never takes still costs much of what it would when taken.
+        // Both modes add their first three sums through the same atomics.
         var sums: vec3<u32>;
-        if params.resample != 0u {
+        if RESAMPLE {
             // (Σ s'·dx, Σ s'·dy, Σ s') with a coarser weight s' so that the sums stay in u32
             // (see DISP_WEIGHT_SCALE); every tap that passes counts at least 1.
             let jc = vec2<f32>(f32(fp.x0 + i32(k & 1u)), f32(fp.y0 + i32(k >> 1u))) + vec2<f32>(0.5);
@@ -83,11 +91,11 @@ fn accumulate(pos: vec2<f32>, src: vec2<f32>, m: f32, colour_in: vec4<f32>, key:
         add_colour(image, base + 1u, sums.y);
         add_colour(image, base + 2u, sums.z);
         // Opaque inputs: alpha's sum would equal the weight's; one atomic fewer per tap.
-        if params.resample == 0u && params.opaque == 0u {
+        if !RESAMPLE && ALPHA_SUM {
             add_colour(image, base + 3u, u32(round(colour.w * s)));
         }
         let wbase = base + image * 2u;
-        if params.fusion_confidence > 0.0 {
+        if CONFIDENCE_SUM {
             atomicAdd(&accum_weights[wbase], u32(round(conf * s)));
         }
         atomicAdd(&accum_weights[wbase + 1u], u32(round(s)));
@@ -200,7 +208,7 @@ fn targets(@builtin(global_invocation_id) id: vec3<u32>) {
             let d = sub_offset(u, v, sub);
             // Resampling samples the source itself later: no colour needed here.
             var c = s.colour;
-            if params.resample == 0u {
+            if !RESAMPLE {
                 c = sample_source(id.z, p + d);
             }
             accumulate(dst.xy + m * d, p + d, m, c, s.key, id.z);

@@ -321,6 +321,19 @@ impl Gpu {
         shader: &str,
         entry: &str,
     ) -> Result<wgpu::ComputePipeline, GpuError> {
+        self.specialised_pipeline(shader, entry, &[])
+    }
+
+    /// [`Gpu::compute_pipeline`] with values for the shader's pipeline-overridable constants
+    /// (`override` declarations, by name). A mode fixed this way is compiled out of the
+    /// pipeline: on lavapipe a branch on a uniform costs much of its body even where no
+    /// invocation enters it.
+    pub fn specialised_pipeline(
+        &self,
+        shader: &str,
+        entry: &str,
+        constants: &[(&str, f64)],
+    ) -> Result<wgpu::ComputePipeline, GpuError> {
         let source = shaders::load(shader).map_err(|reason| GpuError::Shader {
             name: shader.into(),
             reason,
@@ -332,7 +345,10 @@ impl Gpu {
                 label: Some(shader),
                 source: wgpu::ShaderSource::Wgsl(Cow::Owned(source)),
             });
-        let label = format!("{shader}:{entry}");
+        let mut label = format!("{shader}:{entry}");
+        for (name, value) in constants {
+            label.push_str(&format!(" {name}={value}"));
+        }
         let pipeline = self
             .device
             .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -340,7 +356,10 @@ impl Gpu {
                 layout: None,
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: self.cache.as_ref().map(|(c, _)| c),
             });
         if let Some(err) = pollster::block_on(scope.pop()) {

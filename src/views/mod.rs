@@ -270,6 +270,80 @@ type PoolEntry = ((u32, u32), Arc<ViewResources>);
 /// Sizes kept in the pool: a CLI run uses one, a sequence one or two.
 const POOL_SIZE: usize = 3;
 
+/// The modes compiled into a splat-accumulate pipeline: the `override` constants of
+/// shaders/splat_accumulate.wgsl (keep in sync), set from the `ViewPassParams` of the call.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct AccumulateMode {
+    resample: bool,
+    /// The colour mode's alpha sum (inputs that are not both opaque); unused when resampling.
+    alpha_sum: bool,
+    confidence_sum: bool,
+}
+
+impl AccumulateMode {
+    /// Resampling with or without the confidence sum, and the colour mode's four.
+    const COUNT: usize = 6;
+
+    fn of(params: &ViewPassParams) -> Self {
+        let resample = params.resample != 0;
+        Self {
+            resample,
+            alpha_sum: !resample && params.opaque == 0,
+            confidence_sum: params.fusion_confidence > 0.0,
+        }
+    }
+
+    fn index(self) -> usize {
+        let confidence = usize::from(self.confidence_sum);
+        if self.resample {
+            confidence
+        } else {
+            2 + 2 * usize::from(self.alpha_sum) + confidence
+        }
+    }
+
+    /// Every mode, in index order.
+    const ALL: [Self; Self::COUNT] = [
+        Self::new(true, false, false),
+        Self::new(true, false, true),
+        Self::new(false, false, false),
+        Self::new(false, false, true),
+        Self::new(false, true, false),
+        Self::new(false, true, true),
+    ];
+
+    const fn new(resample: bool, alpha_sum: bool, confidence_sum: bool) -> Self {
+        Self {
+            resample,
+            alpha_sum,
+            confidence_sum,
+        }
+    }
+
+    /// One pipeline of `entry` per mode, in index order.
+    fn pipelines(
+        gpu: &Gpu,
+        entry: &str,
+    ) -> std::result::Result<[wgpu::ComputePipeline; Self::COUNT], GpuError> {
+        let flag = |on: bool| if on { 1.0 } else { 0.0 };
+        let mut pipelines = Vec::with_capacity(Self::COUNT);
+        for mode in Self::ALL {
+            pipelines.push(gpu.specialised_pipeline(
+                "splat_accumulate",
+                entry,
+                &[
+                    ("RESAMPLE", flag(mode.resample)),
+                    ("ALPHA_SUM", flag(mode.alpha_sum)),
+                    ("CONFIDENCE_SUM", flag(mode.confidence_sum)),
+                ],
+            )?);
+        }
+        Ok(pipelines
+            .try_into()
+            .unwrap_or_else(|_| unreachable!("one pipeline per mode")))
+    }
+}
+
 /// The pipelines of the view passes, created once per renderer, and a pool of per-size scratch.
 pub struct ViewPasses {
     keys: wgpu::ComputePipeline,
@@ -280,8 +354,9 @@ pub struct ViewPasses {
     /// shaders/splat_accumulate.wgsl), to per-pixel targets (close-up).
     depth: wgpu::ComputePipeline,
     depth_targets: wgpu::ComputePipeline,
-    accumulate: wgpu::ComputePipeline,
-    accumulate_targets: wgpu::ComputePipeline,
+    /// Indexed by [`AccumulateMode::index`].
+    accumulate: [wgpu::ComputePipeline; AccumulateMode::COUNT],
+    accumulate_targets: [wgpu::ComputePipeline; AccumulateMode::COUNT],
     fuse: wgpu::ComputePipeline,
     transfer: wgpu::ComputePipeline,
     holes_down: wgpu::ComputePipeline,
@@ -300,8 +375,8 @@ impl PassSet for ViewPasses {
             pack_images: gpu.compute_pipeline("views_pack_images", "main")?,
             depth: gpu.compute_pipeline("splat_depth", "main")?,
             depth_targets: gpu.compute_pipeline("splat_depth", "targets")?,
-            accumulate: gpu.compute_pipeline("splat_accumulate", "main")?,
-            accumulate_targets: gpu.compute_pipeline("splat_accumulate", "targets")?,
+            accumulate: AccumulateMode::pipelines(gpu, "main")?,
+            accumulate_targets: AccumulateMode::pipelines(gpu, "targets")?,
             fuse: gpu.compute_pipeline("fuse_views", "main")?,
             transfer: gpu.compute_pipeline("fuse_colour_transfer", "main")?,
             holes_down: gpu.compute_pipeline("holes_down", "main")?,
@@ -675,9 +750,10 @@ impl ViewPasses {
         let (gx, gy) = (groups(w, 8), groups(h, 8));
         let mut gpu_params = params.gpu_params(w, h, t);
         gpu_params.opaque = inputs.opaque as u32;
+        let mode = AccumulateMode::of(&gpu_params).index();
         let (depth_pipeline, accumulate_pipeline) = match targets {
-            Some(_) => (&self.depth_targets, &self.accumulate_targets),
-            None => (&self.depth, &self.accumulate),
+            Some(_) => (&self.depth_targets, &self.accumulate_targets[mode]),
+            None => (&self.depth, &self.accumulate[mode]),
         };
         let u = gpu.uniform_buffer("views params", &gpu_params);
         let mut depth_buffers = vec![&u, inputs.flow_ab, inputs.flow_ba, &r.keys, &r.depth];
@@ -989,4 +1065,34 @@ pub fn overlay_fig4(views: &[Image]) -> Result<Image> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accumulate_modes_are_listed_in_index_order_and_follow_the_params() {
+        for (i, mode) in AccumulateMode::ALL.iter().enumerate() {
+            assert_eq!(mode.index(), i, "{mode:?}");
+        }
+        for resample in [0, 1] {
+            for opaque in [0, 1] {
+                for fusion_confidence in [0.0, 0.5] {
+                    let params = ViewPassParams {
+                        resample,
+                        opaque,
+                        fusion_confidence,
+                        ..Default::default()
+                    };
+                    let mode = AccumulateMode::of(&params);
+                    assert_eq!(mode.resample, resample != 0);
+                    // Resampling adds no alpha sum, opaque inputs need none.
+                    assert_eq!(mode.alpha_sum, resample == 0 && opaque == 0);
+                    assert_eq!(mode.confidence_sum, fusion_confidence > 0.0);
+                    assert_eq!(AccumulateMode::ALL[mode.index()], mode);
+                }
+            }
+        }
+    }
 }
