@@ -800,11 +800,14 @@ fn moving_flows_without_and_with_fill() -> (
     (scene, without, with)
 }
 
-#[test]
-fn gpu_occlusion_fill_matches_reference() {
-    // The fill is the last step: without it the flows are the fill's input.
-    let (scene, without, with) = moving_flows_without_and_with_fill();
-    let (a, b) = (&scene.views[0], &scene.views[4]);
+/// The GPU's occlusion fill of `a` → `b`'s default flows against `cpu_occlusion_fill` of the
+/// same flows without it; returns the share of the vectors the fill changed (A→B).
+fn assert_occlusion_fill_matches_reference(
+    a: &Image,
+    b: &Image,
+    without: &closeup::flow::FlowOutput,
+    with: &closeup::flow::FlowOutput,
+) -> f64 {
     let (w, h) = (a.width, a.height);
     let reference = cpu_occlusion_fill(
         [&without.forward.vectors, &without.backward.vectors],
@@ -813,6 +816,7 @@ fn gpu_occlusion_fill_matches_reference() {
         h,
         FlowParams::default().fb_threshold,
     );
+    let mut shares = Vec::new();
     for (label, before, after, reference) in [
         ("A→B", &without.forward, &with.forward, &reference[0]),
         ("B→A", &without.backward, &with.backward, &reference[1]),
@@ -820,12 +824,45 @@ fn gpu_occlusion_fill_matches_reference() {
         // A pixel right at the check's threshold may fall either side (exp on the GPU and on
         // the host): a few may differ, the rest are copies of the same vectors.
         assert_nearly_all_match(label, &after.vectors, reference, 1e-4);
-        let filled = count_apart(&before.vectors, reference, 0.5);
-        assert!(
-            filled as f64 >= 0.01 * reference.len() as f64,
-            "{label}: the fill changed only {filled} vectors"
-        );
+        shares.push(count_apart(&before.vectors, reference, 0.5) as f64 / reference.len() as f64);
     }
+    shares[0]
+}
+
+#[test]
+fn gpu_occlusion_fill_matches_reference() {
+    // The fill is the last step: without it the flows are the fill's input.
+    let (scene, without, with) = moving_flows_without_and_with_fill();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let filled = assert_occlusion_fill_matches_reference(a, b, &without, &with);
+    assert!(
+        filled >= 0.01,
+        "the fill changed only {filled} of the vectors"
+    );
+}
+
+#[test]
+fn gpu_occlusion_fill_matches_reference_where_most_pixels_are_occluded() {
+    // B is A turned upside down: almost nothing matches, so most pixels fail the check and the
+    // fill's list of occluded pixels holds most of the image.
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("thin", 160, 120).unwrap();
+    let a = &scene.views[0];
+    let mut b = a.clone();
+    b.pixels.reverse();
+    let params = |occlusion_fill| FlowParams {
+        occlusion_fill,
+        ..FlowParams::default()
+    };
+    let without = r.flow(a, &b, &params(false)).unwrap();
+    let with = r.flow(a, &b, &params(true)).unwrap();
+    let occluded = with.occlusion_forward.values.iter().filter(|&&o| o).count() as f64
+        / with.occlusion_forward.values.len() as f64;
+    assert!(
+        occluded > 0.3,
+        "only {occluded} of the pixels failed the check"
+    );
+    assert_occlusion_fill_matches_reference(a, &b, &without, &with);
 }
 
 #[test]

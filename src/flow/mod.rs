@@ -300,7 +300,8 @@ pub struct FlowPasses {
     epipole_accumulate: wgpu::ComputePipeline,
     epipole_solve: wgpu::ComputePipeline,
     epipolar_project: wgpu::ComputePipeline,
-    occlusion_fill: wgpu::ComputePipeline,
+    occlusion_classify: wgpu::ComputePipeline,
+    occlusion_march: wgpu::ComputePipeline,
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     host: Mutex<Option<HostIo>>,
@@ -358,7 +359,8 @@ impl PassSet for FlowPasses {
             epipole_accumulate: gpu.compute_pipeline("flow_epipole", "accumulate")?,
             epipole_solve: gpu.compute_pipeline("flow_epipole", "solve")?,
             epipolar_project: gpu.compute_pipeline("flow_epipolar_project", "main")?,
-            occlusion_fill: gpu.compute_pipeline("flow_occlusion_fill", "main")?,
+            occlusion_classify: gpu.compute_pipeline("flow_occlusion_fill", "classify")?,
+            occlusion_march: gpu.compute_pipeline("flow_occlusion_fill", "march")?,
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             host: Mutex::new(None),
@@ -468,6 +470,14 @@ struct OcclusionResources {
     consistency: [wgpu::Buffer; 2],
     checks: [wgpu::BindGroup; 2],
     fill_params: wgpu::Buffer,
+    /// Per direction, the occluded pixels' indices and the march's indirect dispatch arguments
+    /// with the list's length (shaders/flow_occlusion_fill.wgsl), reset from `args_reset`; the
+    /// march dispatches from a copy (`dispatch`), as a buffer it binds for storage cannot be
+    /// its indirect argument too.
+    lists: [wgpu::Buffer; 2],
+    args: [wgpu::Buffer; 2],
+    dispatch: [wgpu::Buffer; 2],
+    args_reset: wgpu::Buffer,
 }
 
 /// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
@@ -855,11 +865,24 @@ impl FlowPasses {
                 "flow occlusion fill params",
                 &occlusion_fill_params(sizes[0].0, sizes[0].1),
             );
+            let lists = [
+                gpu.storage_buffer("flow occlusion list A→B", full * 4),
+                gpu.storage_buffer("flow occlusion list B→A", full * 4),
+            ];
+            let args = [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion march {d}"), 16));
+            let dispatch =
+                [0, 1].map(|d| gpu.indirect_buffer(&format!("flow occlusion dispatch {d}"), 16));
+            let args_reset =
+                gpu.storage_buffer_init("flow occlusion march reset", &[0u32, 1, 1, 0]);
             OcclusionResources {
                 check_params,
                 consistency,
                 checks,
                 fill_params,
+                lists,
+                args,
+                dispatch,
+                args_reset,
             }
         };
         let blocks = (px(sizes[0]).div_ceil(NORMALISE_BLOCK)).max(1);
@@ -1315,19 +1338,24 @@ impl FlowPasses {
             // Straight into the targets: the fill reads the final flows and writes every pixel.
             let fills = params.occlusion_fill.then(|| {
                 [0, 1].map(|d| {
-                    gpu.bind_buffers(
-                        "flow occlusion fill",
-                        &self.occlusion_fill,
-                        &[
-                            &occ.fill_params,
-                            output_buffers(&res.dirs[d]).0,
-                            &occ.consistency[d],
-                            targets.colour[d],
-                            flows[d],
-                        ],
-                    )
+                    let buffers = [
+                        &occ.fill_params,
+                        output_buffers(&res.dirs[d]).0,
+                        &occ.consistency[d],
+                        targets.colour[d],
+                        flows[d],
+                        &occ.lists[d],
+                        &occ.args[d],
+                    ];
+                    [&self.occlusion_classify, &self.occlusion_march]
+                        .map(|pipeline| gpu.bind_buffers("flow occlusion fill", pipeline, &buffers))
                 })
             });
+            if fills.is_some() {
+                for args in &occ.args {
+                    encoder.copy_buffer_to_buffer(&occ.args_reset, 0, args, 0, 16);
+                }
+            }
             let label = if params.occlusion_fill {
                 "flow occlusion fill"
             } else {
@@ -1335,20 +1363,34 @@ impl FlowPasses {
             };
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
-                timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
+                timestamp_writes: timer.as_deref_mut().and_then(|t| t.pass_writes(label)),
             });
             let (gx, gy) = (groups(width, 8), groups(height, 8));
             // Both checks before either fill: each reads the other direction's flow.
-            let passes = [
-                (&self.fb_check, Some(&occ.checks)),
-                (&self.occlusion_fill, fills.as_ref()),
-            ];
-            for (pipeline, binds) in passes {
-                let Some(binds) = binds else { continue };
-                pass.set_pipeline(pipeline);
-                for bind in binds {
-                    pass.set_bind_group(0, bind, &[]);
+            pass.set_pipeline(&self.fb_check);
+            for bind in &occ.checks {
+                pass.set_bind_group(0, bind, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            if let Some(fills) = &fills {
+                pass.set_pipeline(&self.occlusion_classify);
+                for [classify, _] in fills {
+                    pass.set_bind_group(0, classify, &[]);
                     pass.dispatch_workgroups(gx, gy, 1);
+                }
+                drop(pass);
+                for (args, dispatch) in occ.args.iter().zip(&occ.dispatch) {
+                    encoder.copy_buffer_to_buffer(args, 0, dispatch, 0, 16);
+                }
+                let label = "flow occlusion march";
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(label),
+                    timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
+                });
+                pass.set_pipeline(&self.occlusion_march);
+                for ([_, march], dispatch) in fills.iter().zip(&occ.dispatch) {
+                    pass.set_bind_group(0, march, &[]);
+                    pass.dispatch_workgroups_indirect(dispatch, 0);
                 }
             }
         }

@@ -383,6 +383,18 @@ impl Gpu {
         })
     }
 
+    /// A zero-initialised storage buffer that also holds indirect dispatch arguments.
+    pub fn indirect_buffer(&self, label: &str, size: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16).next_multiple_of(4),
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::INDIRECT
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
     /// A storage buffer initialised with `data`.
     pub fn storage_buffer_init<T: Pod>(&self, label: &str, data: &[T]) -> wgpu::Buffer {
         self.device
