@@ -373,24 +373,29 @@ impl Gpu {
 
     /// A zero-initialised storage buffer usable as copy source and destination.
     pub fn storage_buffer(&self, label: &str, size: u64) -> wgpu::Buffer {
-        self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size.max(16).next_multiple_of(4),
-            usage: wgpu::BufferUsages::STORAGE
+        self.zeroed_buffer(
+            label,
+            size,
+            wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
                 | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
+        )
     }
 
-    /// A zero-initialised storage buffer that also holds indirect dispatch arguments.
+    /// A zero-initialised buffer of indirect dispatch arguments, filled by copies.
     pub fn indirect_buffer(&self, label: &str, size: u64) -> wgpu::Buffer {
+        self.zeroed_buffer(
+            label,
+            size,
+            wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+        )
+    }
+
+    fn zeroed_buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
         self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: size.max(16).next_multiple_of(4),
-            usage: wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::INDIRECT
-                | wgpu::BufferUsages::COPY_DST,
+            usage,
             mapped_at_creation: false,
         })
     }
