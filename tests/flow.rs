@@ -788,26 +788,35 @@ fn moving_flows_without_and_with_fill() -> (
     closeup::flow::FlowOutput,
     closeup::flow::FlowOutput,
 ) {
-    let r = common::renderer();
     let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
-    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let (without, with) = flows_without_and_with_fill(&scene.views[0], &scene.views[4]);
+    (scene, without, with)
+}
+
+/// The default flows of `a` → `b` without and with the occlusion fill.
+fn flows_without_and_with_fill(
+    a: &Image,
+    b: &Image,
+) -> (closeup::flow::FlowOutput, closeup::flow::FlowOutput) {
+    let r = common::renderer();
     let params = |occlusion_fill| FlowParams {
         occlusion_fill,
         ..FlowParams::default()
     };
-    let without = r.flow(a, b, &params(false)).unwrap();
-    let with = r.flow(a, b, &params(true)).unwrap();
-    (scene, without, with)
+    (
+        r.flow(a, b, &params(false)).unwrap(),
+        r.flow(a, b, &params(true)).unwrap(),
+    )
 }
 
 /// The GPU's occlusion fill of `a` → `b`'s default flows against `cpu_occlusion_fill` of the
-/// same flows without it; returns the share of the vectors the fill changed (A→B).
+/// same flows without it; returns the share of the vectors the fill changed, A→B and B→A.
 fn assert_occlusion_fill_matches_reference(
     a: &Image,
     b: &Image,
     without: &closeup::flow::FlowOutput,
     with: &closeup::flow::FlowOutput,
-) -> f64 {
+) -> [f64; 2] {
     let (w, h) = (a.width, a.height);
     let reference = cpu_occlusion_fill(
         [&without.forward.vectors, &without.backward.vectors],
@@ -816,17 +825,16 @@ fn assert_occlusion_fill_matches_reference(
         h,
         FlowParams::default().fb_threshold,
     );
-    let mut shares = Vec::new();
-    for (label, before, after, reference) in [
+    let pairs = [
         ("A→B", &without.forward, &with.forward, &reference[0]),
         ("B→A", &without.backward, &with.backward, &reference[1]),
-    ] {
+    ];
+    pairs.map(|(label, before, after, reference)| {
         // A pixel right at the check's threshold may fall either side (exp on the GPU and on
         // the host): a few may differ, the rest are copies of the same vectors.
         assert_nearly_all_match(label, &after.vectors, reference, 1e-4);
-        shares.push(count_apart(&before.vectors, reference, 0.5) as f64 / reference.len() as f64);
-    }
-    shares[0]
+        count_apart(&before.vectors, reference, 0.5) as f64 / reference.len() as f64
+    })
 }
 
 #[test]
@@ -835,27 +843,23 @@ fn gpu_occlusion_fill_matches_reference() {
     let (scene, without, with) = moving_flows_without_and_with_fill();
     let (a, b) = (&scene.views[0], &scene.views[4]);
     let filled = assert_occlusion_fill_matches_reference(a, b, &without, &with);
-    assert!(
-        filled >= 0.01,
-        "the fill changed only {filled} of the vectors"
-    );
+    for (label, share) in ["A→B", "B→A"].into_iter().zip(filled) {
+        assert!(
+            share >= 0.01,
+            "{label}: the fill changed only {share} of the vectors"
+        );
+    }
 }
 
 #[test]
 fn gpu_occlusion_fill_matches_reference_where_most_pixels_are_occluded() {
     // B is A turned upside down: almost nothing matches, so most pixels fail the check and the
     // fill's list of occluded pixels holds most of the image.
-    let r = common::renderer();
     let scene = closeup::scene::render_scene("thin", 160, 120).unwrap();
     let a = &scene.views[0];
     let mut b = a.clone();
     b.pixels.reverse();
-    let params = |occlusion_fill| FlowParams {
-        occlusion_fill,
-        ..FlowParams::default()
-    };
-    let without = r.flow(a, &b, &params(false)).unwrap();
-    let with = r.flow(a, &b, &params(true)).unwrap();
+    let (without, with) = flows_without_and_with_fill(a, &b);
     let occluded = with.occlusion_forward.values.iter().filter(|&&o| o).count() as f64
         / with.occlusion_forward.values.len() as f64;
     assert!(
