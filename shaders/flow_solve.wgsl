@@ -3,9 +3,9 @@
 // loads of the mismatch instead of nine per pixel). λ keeps flat regions from exploding; the step
 // clamp keeps one bad linearisation from throwing a pixel out of its basin.
 //
-// `with_offset`, one pixel per invocation, reads window sums that flow_window_blur completed
-// (both halves), of the four-channel mismatch (Ix·It, Iy·It, It, 0), for the brightness-offset
-// compensation (weight κ = params.offset_weight): each
+// `with_offset` does the same with the four-channel mismatch (Ix·It, Iy·It, It, 0), whose
+// horizontal half flow_window_blur summed, for the brightness-offset compensation (weight
+// κ = params.offset_weight): each
 // window's own brightness offset c is solved for along with du, i.e. Σ w (It + g·du − c)² is
 // minimised over both. Eliminating c leaves G' = G − κ ḡḡᵀ and b' = b − κ ḡ·mean(It), with ḡ
 // and mean(It) the window means (the weights sum to one). A tone curve that the colour
@@ -18,8 +18,9 @@
 @group(0) @binding(1) var<storage, read> tensor: array<vec4<f32>>;
 @group(0) @binding(2) var<storage, read> mismatch_h: array<vec2<f32>>;
 @group(0) @binding(3) var<storage, read_write> flow: array<vec2<f32>>;
-// `with_offset` binds the mismatch's full window sums at 2 instead, and the gradient's mean.
-@group(0) @binding(2) var<storage, read> mismatch_sums: array<vec4<f32>>;
+// `with_offset` binds the four-channel mismatch's horizontal sums at 2 instead, and the
+// gradient's mean.
+@group(0) @binding(2) var<storage, read> mismatch_h4: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> gradient_mean: array<vec2<f32>>;
 
 fn at(x: i32, y: i32) -> vec2<f32> {
@@ -31,8 +32,11 @@ fn update(i: u32, b: vec2<f32>) {
     solve_and_update(i, g.x, g.y, g.z, b);
 }
 
-fn update_with_offset(i: u32) {
-    let sums = mismatch_sums[i];
+fn at4(x: i32, y: i32) -> vec4<f32> {
+    return mismatch_h4[clamp_xy(x, y, params.width, params.height)];
+}
+
+fn update_with_offset(i: u32, sums: vec4<f32>) {
     let g = tensor[i];
     let mean = gradient_mean[i];
     let m = mean * params.offset_weight;
@@ -81,8 +85,27 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(8, 8)
 fn with_offset(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= params.width || id.y >= params.height {
+    let w = params.width;
+    let h = params.height;
+    if id.x >= w || id.y * 4u >= h {
         return;
     }
-    update_with_offset(id.y * params.width + id.x);
+    let x = i32(id.x);
+    let y = i32(id.y * 4u);
+    let a = array<vec4<f32>, 12>(
+        at4(x, y - 4), at4(x, y - 3), at4(x, y - 2), at4(x, y - 1), at4(x, y), at4(x, y + 1),
+        at4(x, y + 2), at4(x, y + 3), at4(x, y + 4), at4(x, y + 5), at4(x, y + 6), at4(x, y + 7),
+    );
+    let base = id.y * 4u * w + id.x;
+    let n = min(h - id.y * 4u, 4u);
+    update_with_offset(base, window_at4(a, 4u));
+    if n > 1u {
+        update_with_offset(base + w, window_at4(a, 5u));
+    }
+    if n > 2u {
+        update_with_offset(base + 2u * w, window_at4(a, 6u));
+    }
+    if n > 3u {
+        update_with_offset(base + 3u * w, window_at4(a, 7u));
+    }
 }

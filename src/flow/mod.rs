@@ -405,12 +405,11 @@ struct FullRes {
     bind: wgpu::BindGroup,
 }
 
-/// Residual → horizontal mismatch sum → vertical sum and solve (plain); the offset-compensated
-/// variant completes the vertical sum in its own pass (`mismatch_v`) and then solves per pixel.
+/// Residual → horizontal mismatch sum → vertical sum and solve, four pixels down a column per
+/// invocation (both variants).
 struct LkStep {
     residual: wgpu::BindGroup,
     mismatch_h: wgpu::BindGroup,
-    mismatch_v: Option<wgpu::BindGroup>,
     solve: wgpu::BindGroup,
 }
 
@@ -567,9 +566,9 @@ impl FlowPasses {
                 let upsample = previous_final.map(|src| {
                     gpu.bind_buffers(&label("upsample"), &self.upsample, &[p, src, &flow[l]])
                 });
-                // Both variants of one iteration on `f`: the plain mismatch is two channels and
-                // the solve sums it vertically; the offset-compensated one is four (It itself
-                // too), summed by the four-channel window blur: scratch → tmp → scratch.
+                // Both variants of one iteration on `f`: the mismatch (two channels plain, four
+                // with the offset, It itself too) summed horizontally scratch → tmp, then the
+                // solve sums it vertically.
                 let lk_steps = |f: &wgpu::Buffer| -> [LkStep; 2] {
                     [
                         LkStep {
@@ -583,7 +582,6 @@ impl FlowPasses {
                                 &self.blur2_h,
                                 &[p, &scratch, &tmp],
                             ),
-                            mismatch_v: None,
                             solve: gpu.bind_buffers(
                                 &label("solve"),
                                 &self.solve,
@@ -601,15 +599,10 @@ impl FlowPasses {
                                 &self.blur_h,
                                 &[p, &scratch, &tmp],
                             ),
-                            mismatch_v: Some(gpu.bind_buffers(
-                                &label("mismatch v with offset"),
-                                &self.blur_v,
-                                &[p, &tmp, &scratch],
-                            )),
                             solve: gpu.bind_buffers(
                                 &label("solve with offset"),
                                 &self.solve_offset,
-                                &[p, tensor, &scratch, f, &gradient_mean],
+                                &[p, tensor, &tmp, f, &gradient_mean],
                             ),
                         },
                     ]
@@ -1042,13 +1035,7 @@ impl FlowPasses {
                         let step: &LkStep = $step;
                         dispatch($pass, residual, &step.residual, row4(size));
                         dispatch($pass, mismatch_h, &step.mismatch_h, row4(size));
-                        match &step.mismatch_v {
-                            None => dispatch($pass, solve, &step.solve, col4(size)),
-                            Some(v) => {
-                                dispatch($pass, &self.blur_v, v, col4(size));
-                                dispatch($pass, solve, &step.solve, px(size));
-                            }
-                        }
+                        dispatch($pass, solve, &step.solve, col4(size));
                     }};
                 }
                 {
