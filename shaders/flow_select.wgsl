@@ -6,15 +6,13 @@
 // its colour. The far ring reaches past the blended band where two surfaces' motions differ a
 // lot (with LK at half resolution: `moving` B→A 0.502 → 0.409 px, every scene's AEPE lower);
 // the near one keeps thin structures' own motion (without it `thin`'s views lose 0.7 dB).
-// Where the LK solves for a brightness offset (weight k = params.offset_weight, set from how
-// far the colour correction moved the colours), the cost first takes k times the mean of the
-// cross's five differences off each, so that the same local offset does not decide which
-// candidate wins: under a ×0.9…×1.1 lighting ramp across B the absolute cost picked wrong
+// Where the LK solves for a brightness offset (weight k = params.offset_weight: by default 0.5,
+// up to 1 where the colour correction moved the colours), the cost first takes k times the mean
+// of the cross's five differences off each, so that the same local offset does not decide
+// which candidate wins: under a ×0.9…×1.1 lighting ramp across B the absolute cost picked wrong
 // neighbours (`layers` 320×240 through the CLI: 3.1 px AEPE, 0.27 now). The mean is unweighted:
 // with the colour weights it is the centre's own colour's, and a 1 px wire matched onto
-// background became a uniform offset that cost nothing (`thin` views −5.7 dB). Not applied
-// where k is 0: on pairs of one exposure it lowers most scenes' AEPE, but a registered pair's
-// gains less than its unrotated pair's (README: issue 4's 20 % bound).
+// background became a uniform offset that cost nothing (`thin` views −5.7 dB).
 #import common
 #import flow_params
 

@@ -563,37 +563,40 @@ fn record_into_matches_host_wrapper() {
     assert!(e.to_string().contains("too small"), "{e}");
 }
 
-/// The automatic offset weight: none for an identity (or nearly identity) colour correction,
-/// full for an exposure difference, never outside [0, 1].
+/// The automatic offset weight: half for an identity (or nearly identity) colour correction, as
+/// for a bare flow call, full for an exposure difference, never outside [0, 1].
 #[test]
 fn automatic_offset_compensation_follows_the_colour_correction() {
     use closeup::align::colour::{ChannelFit, Lut, LUT_ENTRIES};
-    use closeup::flow::offset_compensation_for;
+    use closeup::flow::{offset_compensation_for, OFFSET_COMPENSATION_EQUAL_EXPOSURE};
     let identity = Lut::identity(LUT_ENTRIES);
-    assert_eq!(offset_compensation_for(&[&identity, &identity]), 0.0);
+    let equal = OFFSET_COMPENSATION_EQUAL_EXPOSURE;
+    assert!(equal > 0.0 && equal < 1.0);
+    assert_eq!(offset_compensation_for(&[&identity, &identity]), equal);
+    assert_eq!(FlowParams::default().offset_weight(), equal);
     let lut = |source: [f64; 2], target: [f64; 2]| {
         Lut::from_fits(&[ChannelFit::fit(source, target); 3], LUT_ENTRIES)
     };
     // Percentiles moved by under a level (parallax changes them that much).
     let nearly = lut([0.2, 0.8], [0.202, 0.801]);
-    assert_eq!(offset_compensation_for(&[&identity, &nearly]), 0.0);
+    assert_eq!(offset_compensation_for(&[&identity, &nearly]), equal);
     // Percentiles of a darker, more contrasty exposure mapped back onto the other view's.
     let exposure = lut([0.12, 0.6], [0.2, 0.8]);
     assert_eq!(offset_compensation_for(&[&identity, &exposure]), 1.0);
     let between = lut([0.2, 0.8], [0.225, 0.82]);
     let k = offset_compensation_for(&[&between, &identity]);
     assert!(
-        k > 0.0 && k < 1.0,
+        k > equal && k < 1.0,
         "a moderate correction gives a partial weight, got {k}"
     );
 }
 
 /// B lit by a horizontal ramp (×0.9 at the left edge to ×1.1 at the right), as vignetting or a
 /// light off to one side does: a global colour LUT cannot remove it, so the flow itself must
-/// tolerate a local brightness offset. With the offset compensation on (what `auto` picks for
-/// such a pair) LK did, but the candidate selection compared absolute brightness and snapped
-/// pixels to wrong neighbours' flows: 3.25 px AEPE on this pair before its cost was made
-/// offset-invariant, 0.20 after (from PNG files through the CLI: 3.1 and 0.27, DIS-medium 1.02).
+/// tolerate a local brightness offset. With the offset compensation at full strength LK did,
+/// but the candidate selection compared absolute brightness and snapped pixels to wrong
+/// neighbours' flows: 3.25 px AEPE on this pair before its cost was made offset-invariant, 0.20
+/// after (from PNG files through the CLI: 3.1 and 0.27, DIS-medium 1.02).
 #[test]
 fn flow_tolerates_a_lighting_ramp() {
     let r = common::renderer();

@@ -43,7 +43,8 @@ pub struct FlowParamArgs {
     pub flow_regularisation: f32,
     /// Weight in [0, 1] of the brightness-offset compensation of the LK solve: each window's
     /// brightness offset is solved for with its motion (0 = plain brightness constancy); auto
-    /// sets it from how far the colour correction for the flow moved the colours.
+    /// gives 0.5 to a pair whose colour correction is (nearly) the identity, rising to 1 as
+    /// the correction moves the colours.
     #[arg(long, default_value = "auto", value_name = "auto|WEIGHT", value_parser = parse_offset_compensation)]
     pub flow_offset_compensation: OffsetCompensationArg,
     /// Offset (pixels of the level) of the neighbours whose flow each pixel tries after each

@@ -78,13 +78,14 @@ pub struct FlowParams {
     pub coarse_extra_iterations: u32,
     /// Added to the structure tensor's diagonal so flat regions stay put.
     pub regularisation: f32,
-    /// Weight in [0, 1] of the brightness-offset compensation of every LK solve: each window's
-    /// own brightness offset is solved for along with its motion (1 = fully, 0 = plain
-    /// brightness constancy). It makes the flow blind to what a global colour correction leaves
-    /// of an exposure or tone-curve difference between the views, but where the exposures
-    /// match it only discards information (the window's mean brightness), so `None` (auto)
-    /// lets the pipeline set it from how far the colour correction moved the colours
-    /// ([`offset_compensation_for`]); a bare flow call treats auto as 0.
+    /// Weight in [0, 1] of the brightness-offset compensation of every LK solve and of the
+    /// candidate selection's cost: each window's own brightness offset is solved for along
+    /// with its motion (1 = fully, 0 = plain brightness constancy). Two views seldom agree on
+    /// brightness everywhere even where their global colours match (two cameras' vignetting,
+    /// specular surfaces), and a global colour correction never removes all of an exposure or
+    /// tone-curve difference, so `None` (auto) gives half strength to a pair whose colour
+    /// correction is (nearly) the identity, rising to full as the correction moves colours
+    /// ([`offset_compensation_for`]); a bare flow call, which sees no correction, gets half.
     pub offset_compensation: Option<f32>,
     /// Largest update of one iteration, in pixels of the level.
     pub max_step: f32,
@@ -925,7 +926,7 @@ impl FlowPasses {
             colour_sigma: params.colour_sigma,
             fill_sigma: params.smoothing_sigma,
             min_eigen: params.texture_threshold,
-            offset_weight: params.offset_compensation.unwrap_or(0.0),
+            offset_weight: params.offset_weight(),
             _pad: [0; 3],
             // Longer jumps where the level is coarse relative to the image's structures.
             offset: if coarsest {
@@ -974,7 +975,7 @@ impl FlowPasses {
             ..
         } = res;
         let finest = *order.last().expect("at least one level");
-        let compensate = params.offset_compensation.unwrap_or(0.0) > 0.0;
+        let compensate = params.offset_weight() > 0.0;
         let step_pipelines = [
             [&self.residual, &self.blur2_h, &self.solve],
             [&self.residual_offset, &self.blur_h, &self.solve_offset],
@@ -1759,18 +1760,26 @@ pub fn mask_below_threshold(values: &[f32], width: u32, height: u32) -> Mask {
 const OFFSET_COMPENSATION_FROM: f32 = 0.01;
 const OFFSET_COMPENSATION_RAMP: f32 = 0.03;
 
+/// The automatic offset weight of equally exposed views. Half strength lowered the AEPE on
+/// every scene but `thin` at 640×480 and on Motorcycle (1.208 → 1.098 px; twice its size 2.495
+/// → 2.296, DIS-medium 1.624 and 2.441); full strength lowers it further there (1.087, 2.148)
+/// but a resampled (registered) pair gains less than the pair it came from, 1.36 times its
+/// AEPE where registration must stay within 1.2 (`registration_keeps_parallax_under_rotation`;
+/// 1.19 at half strength).
+pub const OFFSET_COMPENSATION_EQUAL_EXPOSURE: f32 = 0.5;
+
 /// The automatic weight of the LK offset compensation for a pair whose flow inputs went
-/// through these colour-correction LUTs (none: not corrected): 0 while the correction is
-/// (nearly) the identity, rising to 1 as it moves colours by more than a few levels. With an
-/// exposure difference the global correction is never exact and every window keeps an offset
-/// (`exposure` scene: AEPE 0.371 without compensation, 0.302 with); without one, compensation
-/// costs accuracy (`moving` B→A 0.463 → 0.685, Big Buck Bunny backward warp −0.04 dB).
+/// through these colour-correction LUTs (none: not corrected): half strength while the
+/// correction is (nearly) the identity, rising to full as it moves colours by more than a few
+/// levels. With an exposure difference the global correction is never exact and every window
+/// keeps an offset (`exposure` scene: AEPE 0.371 without compensation, 0.302 with).
 pub fn offset_compensation_for(luts: &[&crate::align::Lut]) -> f32 {
     let moved = luts
         .iter()
         .map(|lut| lut.max_change())
         .fold(0.0f32, f32::max);
-    ((moved - OFFSET_COMPENSATION_FROM) / OFFSET_COMPENSATION_RAMP).clamp(0.0, 1.0)
+    let ramp = ((moved - OFFSET_COMPENSATION_FROM) / OFFSET_COMPENSATION_RAMP).clamp(0.0, 1.0);
+    OFFSET_COMPENSATION_EQUAL_EXPOSURE + (1.0 - OFFSET_COMPENSATION_EQUAL_EXPOSURE) * ramp
 }
 
 impl FlowParams {
@@ -1784,6 +1793,13 @@ impl FlowParams {
             ),
             ..self.clone()
         }
+    }
+
+    /// The offset compensation's weight these parameters run with: an explicit one, or auto's
+    /// for a pair without colour correction.
+    pub fn offset_weight(&self) -> f32 {
+        self.offset_compensation
+            .unwrap_or(OFFSET_COMPENSATION_EQUAL_EXPOSURE)
     }
 }
 

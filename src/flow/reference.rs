@@ -97,7 +97,7 @@ pub fn cpu_lk_level(
     let tensor = window_sum(&products);
     let grad4: Vec<[f32; 4]> = grad.iter().map(|g| [g[0], g[1], 0.0, 0.0]).collect();
     let gradient_mean = window_sum(&grad4);
-    let kappa = params.offset_compensation.unwrap_or(0.0);
+    let kappa = params.offset_weight();
     let mut flow = init.to_vec();
     let lambda = params.regularisation;
     for _ in 0..params.iterations {
