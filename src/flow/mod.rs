@@ -124,7 +124,8 @@ pub struct FlowParams {
     /// 1.184 px, at twice the size 2.663 → 2.435, `moving` 0.305 → 0.228), but it gains less
     /// where one image is resampled (blurred) relative to the other: at 0.3 a registered pair's
     /// AEPE, though lower than before (0.111 → 0.082 px), is 32 % above its unrotated pair's,
-    /// where issue 4 asks at most 20 %. 0.05 keeps that at 16 % (Motorcycle 1.262, ×2 2.596).
+    /// where issue 4 asks at most 20 %. 0.05 kept that at 16 % (Motorcycle 1.262, ×2 2.596),
+    /// 19 % since the offset compensation's half strength for views of one exposure.
     pub variational_gamma: f32,
     /// Smallest eigenvalue of the window's structure tensor at which confidence is halved
     /// (0 = trust textureless windows as much as textured ones).
