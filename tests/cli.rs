@@ -235,6 +235,60 @@ fn flow_bad_inputs_are_one_line_errors() {
     assert!(!out.exists());
 }
 
+/// An output into a folder that does not exist is refused before anything is read or computed
+/// (the inputs here do not exist either, and the error is the output's), naming the folder.
+#[test]
+fn outputs_into_a_missing_folder_are_refused_first() {
+    let dir = temp_dir("cli_missing_out_folder");
+    let a = dir.join("none_a.png");
+    let b = dir.join("none_b.png");
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let gone = dir.join("gone");
+    let into = |name: &str| gone.join(name).to_str().unwrap().to_string();
+    let ok = dir.join("ok.png");
+    let ok = ok.to_str().unwrap();
+    let ok_flo = dir.join("ok.flo");
+    let ok_flo = ok_flo.to_str().unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["interpolate", a, b, "-t", "0.5", "-o", &into("v.png")],
+        vec![
+            "zoom",
+            a,
+            b,
+            "--zoom",
+            "2",
+            "-o",
+            ok,
+            "--mask",
+            &into("m.png"),
+        ],
+        vec!["flow", a, b, "-o", &into("ab.flo")],
+        vec!["flow", a, b, "-o", ok_flo, "--backward", &into("ba.flo")],
+        vec![
+            "register",
+            a,
+            b,
+            "-o",
+            ok,
+            "--homography-out",
+            &into("h.txt"),
+        ],
+        vec!["colour", a, b, "-o", &into("c.png")],
+    ]
+    .into_iter()
+    .map(|c| c.into_iter().map(String::from).collect())
+    .collect();
+    for case in cases {
+        let refs: Vec<&str> = case.iter().map(String::as_str).collect();
+        let line = assert_one_line_error(&closeup(&refs), 1);
+        assert!(
+            line.contains("gone") && line.contains("does not exist") && !line.contains("none_"),
+            "{refs:?}: {line}"
+        );
+    }
+    assert_eq!(files_in(&dir), Vec::<String>::new());
+}
+
 #[test]
 fn flow_writes_flo_viz_and_confidence() {
     let dir = temp_dir("cli_flow_ok");

@@ -197,6 +197,11 @@ pub fn run(global: &GlobalArgs, args: FlowArgs) -> CliResult {
             .chain(&args.confidence)
             .map(PathBuf::as_path),
     )?;
+    super::check_output_folders(
+        std::iter::once(&args.output)
+            .chain(&args.backward)
+            .map(PathBuf::as_path),
+    )?;
     let super::Pair { a, b, .. } = super::read_pair(&args.a, &args.b)?;
     let min = closeup::flow::MIN_SIDE;
     if a.width < min || a.height < min {

@@ -41,12 +41,25 @@ pub(crate) fn parse_resample(s: &str) -> Result<closeup::views::Resampling, Fail
 }
 
 /// Rejects, before any work is done, image outputs whose extension names no format closeup
-/// writes (PNG, JPEG, TIFF): a usage error, and nothing is written.
+/// writes (PNG, JPEG, TIFF): a usage error, and nothing is written; and those whose folder does
+/// not exist (exit 1, as the write itself would fail).
 pub(crate) fn check_image_outputs<'a>(
     paths: impl IntoIterator<Item = &'a std::path::Path>,
 ) -> CliResult {
     for path in paths {
         closeup::io::OutputFormat::of_path(path).map_err(|e| Failure::Usage(e.to_string()))?;
+        check_output_folders([path])?;
+    }
+    Ok(())
+}
+
+/// Refuses outputs whose folder does not exist before any work is done (the write would fail
+/// the same way, but only after the GPU work).
+pub(crate) fn check_output_folders<'a>(
+    paths: impl IntoIterator<Item = &'a std::path::Path>,
+) -> CliResult {
+    for path in paths {
+        closeup::io::check_output_folder(path).map_err(anyhow::Error::from)?;
     }
     Ok(())
 }

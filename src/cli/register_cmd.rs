@@ -27,6 +27,7 @@ pub struct RegisterArgs {
 
 pub fn run(global: &GlobalArgs, args: RegisterArgs) -> CliResult {
     super::check_image_outputs([args.output.as_path()])?;
+    super::check_output_folders(args.homography_out.as_deref())?;
     let super::Pair { a, b, output_depth } = super::read_pair(&args.a, &args.b)?;
     let renderer = global.renderer()?;
     let h = match &args.homography {

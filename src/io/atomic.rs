@@ -13,6 +13,29 @@ use super::IoError;
 /// frames); the pid alone would only separate processes.
 static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// The folder `path` would be written into (`.` for a bare file name).
+fn output_folder(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Checks that the folder `path` would be written into exists, so that a command can refuse a
+/// mistyped output before it spends minutes on the work: [`IoError::MissingDirectory`] if not.
+pub fn check_output_folder(path: impl AsRef<Path>) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let dir = output_folder(path);
+    if dir.is_dir() {
+        Ok(())
+    } else {
+        Err(IoError::MissingDirectory {
+            path: path.to_path_buf(),
+            dir,
+        })
+    }
+}
+
 /// Writes `path` atomically: `write` fills a buffered writer on a temporary file in the same
 /// folder (named `.<name>.tmp-<pid>-<n>`), which is flushed, synced and renamed onto `path` only
 /// if `write` succeeds. On any error the temporary file is removed and `path` is left as it was.
@@ -37,16 +60,8 @@ where
             "not a file name",
         )));
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(IoError::MissingDirectory {
-            path: path.to_path_buf(),
-            dir,
-        });
-    }
+    check_output_folder(path)?;
+    let dir = output_folder(path);
 
     let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
     let mut temp_name = std::ffi::OsString::from(".");

@@ -14,7 +14,7 @@ mod parse;
 
 use std::path::{Path, PathBuf};
 
-pub use atomic::{write_atomic, write_bytes_atomic};
+pub use atomic::{check_output_folder, write_atomic, write_bytes_atomic};
 pub use flo::{
     flo_from_bytes, flo_from_bytes_with_unknown, flo_to_bytes, read_flo, read_flo_with_unknown,
     write_flo, FloError, FLO_MAGIC, FLO_MAX_SIDE, FLO_UNKNOWN_THRESHOLD,
