@@ -286,6 +286,13 @@ fn outputs_into_a_missing_folder_are_refused_first() {
             "{refs:?}: {line}"
         );
     }
+    // A usage error (an extension closeup cannot write) still outranks the missing folder.
+    let v = into("v.png");
+    let line = assert_one_line_error(
+        &closeup(&["zoom", a, b, "--zoom", "2", "-o", &v, "--mask", "m.bmp"]),
+        2,
+    );
+    assert!(line.contains("m.bmp"), "{line}");
     assert_eq!(files_in(&dir), Vec::<String>::new());
 }
 

@@ -46,11 +46,12 @@ pub(crate) fn parse_resample(s: &str) -> Result<closeup::views::Resampling, Fail
 pub(crate) fn check_image_outputs<'a>(
     paths: impl IntoIterator<Item = &'a std::path::Path>,
 ) -> CliResult {
-    for path in paths {
+    // Every extension first: a usage error outranks a runtime one.
+    let paths: Vec<&std::path::Path> = paths.into_iter().collect();
+    for path in &paths {
         closeup::io::OutputFormat::of_path(path).map_err(|e| Failure::Usage(e.to_string()))?;
-        check_output_folders([path])?;
     }
-    Ok(())
+    check_output_folders(paths)
 }
 
 /// Refuses outputs whose folder does not exist before any work is done (the write would fail
