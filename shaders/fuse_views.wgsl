@@ -11,6 +11,7 @@
 // much of that image's exposure.
 #import common
 #import view_params
+#import hole_params
 
 @group(0) @binding(0) var<uniform> params: ViewPassParams;
 @group(0) @binding(1) var<storage, read> depth: array<u32>;
@@ -35,9 +36,6 @@
 
 // Keeps zero-confidence splats usable where they are all there is.
 const CONF_FLOOR: f32 = 0.001;
-// Parallax given to pixels reached only by footprint tails (no depth winner): treated as near,
-// so the hole filling does not spread them.
-const UNKNOWN_PARALLAX: f32 = 1.0e6;
 
 fn texel_at(image: u32, j: u32) -> vec4<f32> {
     let p = images[image * params.width * params.height + j];

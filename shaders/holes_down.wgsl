@@ -1,7 +1,8 @@
 // Push step of the background-biased push-pull hole filling: each coarse cell averages its 2×2
 // fine cells, weighted by coverage × exp(−(parallax − farthest parallax)/sigma), so a cell that
 // holds both a foreground and a background surface passes the background on. Coverage of the
-// cell is min(1, Σ coverage); its parallax is the same weighted mean.
+// cell is min(1, Σ coverage); its parallax is the same weighted mean. Pixels of unknown surface
+// (`UNKNOWN_PARALLAX`) stay out.
 #import hole_params
 
 @group(0) @binding(0) var<uniform> params: HoleLevelParams;
@@ -21,7 +22,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let x = min(id.x * 2u + (k & 1u), params.fine_width - 1u);
         let y = min(id.y * 2u + (k >> 1u), params.fine_height - 1u);
         let a = fine_aux[y * params.fine_width + x];
-        if a.x > 0.0 {
+        if known_surface(a) {
             far = min(far, a.y);
             cov += a.x;
         }
@@ -35,7 +36,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let y = min(id.y * 2u + (k >> 1u), params.fine_height - 1u);
             let j = y * params.fine_width + x;
             let a = fine_aux[j];
-            if a.x > 0.0 {
+            if known_surface(a) {
                 let wt = a.x * exp(-(a.y - far) / params.background_sigma);
                 c += wt * fine_colour[j];
                 d += wt * a.y;

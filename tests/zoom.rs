@@ -152,6 +152,90 @@ fn clamping_stays_finite_and_is_reported() {
     assert_eq!(out.parallax_centre, 0.0);
 }
 
+/// A near rectangle in front of a flat far surface, both of constant colour, with their exact
+/// flows (A→B −24 px on the rectangle, −16 px elsewhere): a dolly magnifies the rectangle more
+/// than the surface, which opens a band above its top edge that neither view sees. The band
+/// must be filled from the far side. The last far row's splats only graze the band's first
+/// row, too lightly for the depth test; that pixel's surface is unknown, and it once walled
+/// the band off from the far surface, so the band was filled with the rectangle's colour.
+#[test]
+fn the_band_a_dolly_opens_above_a_near_edge_is_filled_from_behind() {
+    const FAR: [f32; 4] = [0.78, 0.72, 0.6, 1.0];
+    const NEAR: [f32; 4] = [0.3, 0.36, 0.42, 1.0];
+    let (w, h) = (96u32, 96u32);
+    let (x0, x1, y0, y1) = (20i32, 76i32, 56u32, 90u32);
+    // The rectangle spans [x0, x1) at t = 0.5: 12 px further right in A, 12 px left in B.
+    let pair = |shift: i32, sign: f32| {
+        let mut img = Image::filled(w, h, FAR);
+        let mut flow = closeup::FlowField::zeros(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let i = (y * w + x) as usize;
+                let near = (y0..y1).contains(&y) && (x0 + shift..x1 + shift).contains(&(x as i32));
+                if near {
+                    img.pixels[i] = NEAR;
+                }
+                flow.vectors[i] = [sign * if near { 24.0 } else { 16.0 }, 0.0];
+            }
+        }
+        (img, flow)
+    };
+    let (a, flow_ab) = pair(12, -1.0);
+    let (b, flow_ba) = pair(-12, 1.0);
+    // Magnifications 1.5 (far) and 2 (near) for s = 1.5; the others move the band across the
+    // hole pyramid's cells and the far rows' landing points across pixels.
+    for (s, cy) in [
+        (1.5f32, 40.0f32),
+        (1.5, 41.0),
+        (1.5, 42.5),
+        (1.4, 40.0),
+        (1.6, 43.0),
+    ] {
+        let params = ZoomParams {
+            s,
+            centre: Some([48.0, cy]),
+            ..Default::default()
+        };
+        let out = common::renderer()
+            .zoom_from_flow(
+                &a,
+                &b,
+                &flow_ab,
+                &flow_ba,
+                None,
+                None,
+                &params,
+                &ViewParams::default(),
+            )
+            .unwrap();
+        assert!(
+            (out.parallax_centre - 16.0).abs() < 0.1,
+            "{}",
+            out.parallax_centre
+        );
+        // Last far row (centre y0 − 0.5) and first near row (y0 + 0.5), magnified about c.
+        let m_near = 1.0 / (1.0 - 1.5 * (1.0 - 1.0 / s));
+        let band_top = cy + s * (y0 as f32 - 0.5 - cy) + s;
+        let band_bottom = cy + m_near * (y0 as f32 + 0.5 - cy) - m_near;
+        assert!(
+            band_bottom - band_top >= 3.0,
+            "s {s}: band {band_top}..{band_bottom}"
+        );
+        for y in band_top.ceil() as u32..band_bottom.floor() as u32 {
+            // Beside x = 16 and 80 A's and B's far pixels hidden in the other view land in the
+            // band and cover it (their fringe samples across the rectangle's edge in the source).
+            for x in 16..w - 16 {
+                let p = out.image.pixels[(y * w + x) as usize];
+                let off = (0..3).map(|c| (p[c] - FAR[c]).abs()).fold(0.0f32, f32::max);
+                assert!(
+                    off < 0.05,
+                    "s {s}, c (48, {cy}): band pixel ({x}, {y}) is {p:?}, not the far surface"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn golden_layers_closeup() {
     let s = scene("layers");

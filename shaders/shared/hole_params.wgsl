@@ -11,3 +11,15 @@ struct HoleLevelParams {
     _pad1: f32,
     _pad2: f32,
 }
+
+// Parallax of a pixel reached only by the tails of splats too light to enter the depth test, so
+// the surface it shows is unknown (keep in sync with `UNKNOWN_PARALLAX` in
+// src/views/reference.rs). Such a pixel keeps its own colour as far as its coverage goes, but
+// does not enter the coarser levels: as "near" it would wall off the background beside a hole
+// (a cell holding it and nothing else would win every bias), and as "far" it would spread a
+// foreground's fringe into the hole.
+const UNKNOWN_PARALLAX: f32 = 1.0e6;
+
+fn known_surface(aux: vec2<f32>) -> bool {
+    return aux.x > 0.0 && aux.y < UNKNOWN_PARALLAX;
+}

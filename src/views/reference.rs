@@ -14,7 +14,14 @@ const KEY_VISIBLE: u32 = 0x8000_0000;
 const PARALLAX_STEPS: f32 = 64.0;
 const PARALLAX_MAX_Q: u32 = 0x7f_ffff;
 const CONF_FLOOR: f32 = 0.001;
+/// Keep in sync with `UNKNOWN_PARALLAX` in shaders/shared/hole_params.wgsl.
 const UNKNOWN_PARALLAX: f32 = 1.0e6;
+
+/// Whether a pixel of the hole pyramid shows a surface the depth test knows (see
+/// `known_surface` in shaders/shared/hole_params.wgsl): only those enter the coarser levels.
+fn known_surface(aux: [f32; 2]) -> bool {
+    aux[0] > 0.0 && aux[1] < UNKNOWN_PARALLAX
+}
 
 fn encode_key(visible: bool, parallax: f32, confidence: f32) -> u32 {
     let q = (parallax.max(0.0) * PARALLAX_STEPS)
@@ -519,7 +526,7 @@ pub fn cpu_push_pull(
                 let mut cov = 0.0f32;
                 for k in 0..4 {
                     let a = fa[child(k)];
-                    if a[0] > 0.0 {
+                    if known_surface(a) {
                         far = far.min(a[1]);
                         cov += a[0];
                     }
@@ -531,7 +538,7 @@ pub fn cpu_push_pull(
                     for k in 0..4 {
                         let j = child(k);
                         let a = fa[j];
-                        if a[0] > 0.0 {
+                        if known_surface(a) {
                             let wt = a[0] * (-(a[1] - far) / sigma).exp();
                             for ch in 0..4 {
                                 c[ch] += wt * fc[j][ch];
