@@ -237,6 +237,25 @@ pub struct HoleLevelParams {
 }
 const _: () = assert!(std::mem::size_of::<HoleLevelParams>() == 32);
 
+/// Keep in sync with `RadialFillParams` in shaders/shared/hole_params.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RadialFillParams {
+    pub width: u32,
+    pub height: u32,
+    pub max_steps: u32,
+    pub run_length: u32,
+    pub cx: f32,
+    pub cy: f32,
+    pub min_coverage: f32,
+    pub tol_abs: f32,
+    pub tol_rel: f32,
+    pub zoom: f32,
+    pub fade: f32,
+    pub _pad0: f32,
+}
+const _: () = assert!(std::mem::size_of::<RadialFillParams>() == 48);
+
 /// Keep in sync with `ZoomPassParams` in shaders/shared/zoom_params.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -32,3 +32,82 @@ fn gaussian_pyramid_matches_reference() {
         (reference, rw, rh) = (next, nw, nh);
     }
 }
+
+/// A fused close-up with three surfaces (parallax 6, 12, 20), rectangular holes, splat fringes
+/// (coverage under the search's minimum) and pixels of unknown surface.
+fn fused_with_holes(w: u32, h: u32) -> (Vec<[f32; 4]>, Vec<[f32; 2]>) {
+    let mut colour = Vec::new();
+    let mut aux = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (x as f32, y as f32);
+            let parallax = if x < w / 3 {
+                6.0
+            } else if y < h / 2 {
+                12.0
+            } else {
+                20.0
+            };
+            let hole = (20..34).contains(&x) && (10..50).contains(&y)
+                || (60..75).contains(&x) && (30..40).contains(&y)
+                || (5..15).contains(&x) && (55..68).contains(&y);
+            colour.push([
+                0.5 + 0.4 * (0.31 * fx).sin(),
+                0.5 + 0.4 * (0.17 * fy + 0.05 * fx).cos(),
+                parallax / 25.0,
+                1.0,
+            ]);
+            aux.push(if hole {
+                [0.0, 0.0]
+            } else if (x + 2 * y) % 17 == 0 {
+                [0.3, parallax]
+            } else if (3 * x + y) % 23 == 0 {
+                [0.8, 1.0e6]
+            } else {
+                [1.0, parallax]
+            });
+        }
+    }
+    (colour, aux)
+}
+
+#[test]
+fn radial_fill_matches_reference() {
+    use closeup::views::reference::cpu_radial_fill;
+    use closeup::views::{RadialFill, ViewParams};
+    let r = common::renderer();
+    let (w, h) = (97, 71);
+    let (colour, aux) = fused_with_holes(w, h);
+    let holes = aux.iter().filter(|a| a[0] == 0.0).count();
+    for (centre, zoom) in [
+        ([40.3, 33.7], 1.7),
+        ([80.6, 12.2], 2.5),
+        ([50.1, 60.4], 0.6),
+    ] {
+        let params = RadialFill { centre, zoom }.gpu_params(w, h, &ViewParams::default());
+        let (gpu_colour, gpu_aux) = r.radial_fill(&colour, &aux, &params).unwrap();
+        let (cpu_colour, cpu_aux) = cpu_radial_fill(&colour, &aux, &params);
+        let filled = cpu_aux
+            .iter()
+            .zip(&aux)
+            .filter(|(after, before)| after != before)
+            .count();
+        assert!(
+            filled > holes / 2,
+            "zoom {zoom}: only {filled} of {holes} hole pixels filled"
+        );
+        // Positions along a line are f32 on both sides; a step that lands exactly on a pixel
+        // border may round the other way on the GPU, so a few pixels may differ.
+        let differ = (0..colour.len())
+            .filter(|&i| {
+                let dc = (0..4).any(|c| (gpu_colour[i][c] - cpu_colour[i][c]).abs() > 1e-5);
+                let da = (0..2).any(|c| (gpu_aux[i][c] - cpu_aux[i][c]).abs() > 1e-5);
+                dc || da
+            })
+            .count();
+        assert!(
+            differ * 200 <= holes,
+            "zoom {zoom}: {differ} pixels differ from the reference ({holes} holes)"
+        );
+    }
+}

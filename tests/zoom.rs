@@ -236,6 +236,114 @@ fn the_band_a_dolly_opens_above_a_near_edge_is_filled_from_behind() {
     }
 }
 
+/// Three fronto-parallel layers of constant colour with their exact flows: a far wall
+/// (parallax 4 px), a middle panel at the top right (12 px) and a near panel on the left (18 px)
+/// that hides the middle panel's left end. Zooming in on the middle panel pushes the near
+/// panel's edge away from the centre further than the middle panel's, which uncovers a strip
+/// that neither view sees: the middle panel continues there. The push-pull alone fills it from
+/// the farthest surface around, the wall below; the radial fill takes the middle panel.
+#[test]
+fn a_zoom_fills_what_it_uncovers_from_the_surface_behind_the_occluder() {
+    const WALL: [f32; 4] = [0.45, 0.6, 0.45, 1.0];
+    const MIDDLE: [f32; 4] = [0.3, 0.5, 0.75, 1.0];
+    const NEAR: [f32; 4] = [0.75, 0.4, 0.55, 1.0];
+    let (w, h) = (128u32, 96u32);
+    struct Layer {
+        parallax: f32,
+        /// Extent in the view at t, [x0, x1) × [y0, y1).
+        rect: [i32; 4],
+        colour: [f32; 4],
+    }
+    // Nearest first: a pixel shows the first layer that covers it.
+    let layers = [
+        Layer {
+            parallax: 18.0,
+            rect: [0, 56, 0, 96],
+            colour: NEAR,
+        },
+        Layer {
+            parallax: 12.0,
+            rect: [40, 128, 0, 60],
+            colour: MIDDLE,
+        },
+        Layer {
+            parallax: 4.0,
+            rect: [-100, 300, -100, 300],
+            colour: WALL,
+        },
+    ];
+    // A sees every layer half its parallax to the right of where the view at t does, B to the
+    // left; the flow of a pixel is that of the nearest layer covering it.
+    let view = |side: f32| {
+        let mut img = Image::filled(w, h, WALL);
+        let mut flow = closeup::FlowField::zeros(w, h);
+        for y in 0..h as i32 {
+            for x in 0..w as i32 {
+                let i = (y as u32 * w + x as u32) as usize;
+                for layer in &layers {
+                    let [x0, x1, y0, y1] = layer.rect;
+                    let shift = side * layer.parallax / 2.0;
+                    let xt = x as f32 + 0.5 - shift;
+                    if xt >= x0 as f32 && xt < x1 as f32 && (y0..y1).contains(&y) {
+                        img.pixels[i] = layer.colour;
+                        flow.vectors[i] = [-2.0 * shift, 0.0];
+                        break;
+                    }
+                }
+            }
+        }
+        (img, flow)
+    };
+    let (a, flow_ab) = view(1.0);
+    let (b, flow_ba) = view(-1.0);
+    let zoom = |radial_fill: bool| {
+        let params = ZoomParams {
+            s: 1.5,
+            centre: Some([90.0, 30.0]),
+            radial_fill,
+            ..Default::default()
+        };
+        common::renderer()
+            .zoom_from_flow(
+                &a,
+                &b,
+                &flow_ab,
+                &flow_ba,
+                None,
+                None,
+                &params,
+                &ViewParams::default(),
+            )
+            .unwrap()
+    };
+    let (radial, pyramid) = (zoom(true), zoom(false));
+    assert!(
+        (radial.parallax_centre - 12.0).abs() < 0.1,
+        "{}",
+        radial.parallax_centre
+    );
+    // The near panel's edge (x = 56 at t) lands at 90 + 2 (56 − 90) = 22, the middle panel's
+    // first visible column at 90 + 1.5 (56 − 90) = 39; the middle panel's bottom edge at
+    // 30 + 1.5 (60 − 30) = 75.
+    let error = |img: &Image| {
+        let mut sum = 0.0f32;
+        let mut count = 0;
+        for y in 4..70u32 {
+            for x in 25..36u32 {
+                let p = img.pixels[(y * w + x) as usize];
+                sum += (0..3).map(|c| (p[c] - MIDDLE[c]).abs()).sum::<f32>() / 3.0;
+                count += 1;
+            }
+        }
+        sum / count as f32
+    };
+    let (e_radial, e_pyramid) = (error(&radial.image), error(&pyramid.image));
+    assert!(
+        e_radial < 0.02 && e_radial * 4.0 < e_pyramid,
+        "mean error on the uncovered strip: radial {e_radial}, push-pull alone {e_pyramid}"
+    );
+}
+
 #[test]
 fn golden_layers_closeup() {
     let s = scene("layers");

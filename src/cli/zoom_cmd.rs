@@ -1,5 +1,6 @@
 //! `closeup zoom A B --zoom S [--center X,Y] [-t T] -o OUT.png [--simple S.png]
-//! [--overlay fig5.png] [--mask M.png]`: the close-up by flow-driven radial stretch.
+//! [--overlay fig5.png] [--mask M.png] [--hole-fill radial|pyramid]`: the close-up by
+//! flow-driven radial stretch.
 
 use std::path::PathBuf;
 
@@ -42,8 +43,19 @@ pub struct ZoomArgs {
     /// Also write the foreground mask (A's pixel grid).
     #[arg(long, value_name = "MASK.png")]
     pub mask: Option<PathBuf>,
+    /// How the holes the zoom opens are filled: `radial` first from the farther of the two
+    /// surfaces that bound a hole on the line through the centre, `pyramid` by the views'
+    /// background-biased push-pull alone.
+    #[arg(long, value_enum, default_value = "radial")]
+    pub hole_fill: HoleFill,
     #[command(flatten)]
     pub pipeline: PipelineArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum HoleFill {
+    Radial,
+    Pyramid,
 }
 
 pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
@@ -77,6 +89,7 @@ pub fn run(global: &GlobalArgs, args: ZoomArgs) -> CliResult {
         s: args.zoom,
         centre,
         t: args.t,
+        radial_fill: args.hole_fill == HoleFill::Radial,
         ..Default::default()
     };
     let out = renderer.synthesize_closeup(&a, &b, &params, &options)?;

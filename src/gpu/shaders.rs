@@ -130,6 +130,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/fuse_colour_transfer.wgsl"),
     ),
     ("holes_down", include_str!("../../shaders/holes_down.wgsl")),
+    (
+        "holes_radial",
+        include_str!("../../shaders/holes_radial.wgsl"),
+    ),
     ("holes_up", include_str!("../../shaders/holes_up.wgsl")),
     (
         "zoom_flow_direction",

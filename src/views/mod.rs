@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex};
 use crate::error::{Error, Result};
 use crate::gpu::timing::timed_pass;
 use crate::gpu::{groups, Gpu, GpuError, PassTiming, Timer};
-use crate::gpu_data::{HoleLevelParams, ViewPassParams};
+use crate::gpu_data::{HoleLevelParams, RadialFillParams, ViewPassParams};
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image};
 
@@ -204,6 +204,45 @@ pub fn hole_level_sizes(width: u32, height: u32) -> Vec<(u32, u32)> {
     sizes
 }
 
+/// The close-up's radial hole fill (shaders/holes_radial.wgsl), run before the push-pull: each
+/// hole pixel searches the line through the zoom centre both ways for the first pixel that
+/// shows a known surface and takes the farther surface's mean colour along the line, as a share
+/// that fades with the distance searched (the push-pull of the known surfaces gives the rest).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadialFill {
+    /// Zoom centre (pixel coordinates of the view at t).
+    pub centre: [f32; 2],
+    /// The zoom s: above 1 a hole's revealed surface lies towards the centre, below 1 away.
+    pub zoom: f32,
+}
+
+impl RadialFill {
+    /// The pass's uniform for an image of `width × height`. The lengths scale with the long
+    /// side L: a search reaches L/2, the mean takes L/20 pixels, and the share falls by 1/e
+    /// every L/4 searched (measured at 640×480 against L/8 … L/16 and a hard cut-off, see the
+    /// README).
+    pub fn gpu_params(&self, width: u32, height: u32, view: &ViewParams) -> RadialFillParams {
+        let long = width.max(height);
+        RadialFillParams {
+            width,
+            height,
+            max_steps: (long / 2).max(1),
+            run_length: (long / 20).max(4),
+            cx: self.centre[0],
+            cy: self.centre[1],
+            min_coverage: RADIAL_MIN_COVERAGE,
+            tol_abs: view.tolerance_px,
+            tol_rel: view.tolerance_rel,
+            zoom: self.zoom,
+            fade: long as f32 / 4.0,
+            ..Default::default()
+        }
+    }
+}
+
+/// Least coverage of a pixel the radial search stops at: below it a pixel is a splat's fringe.
+const RADIAL_MIN_COVERAGE: f32 = 0.5;
+
 /// The GPU buffers one view set reads, all `width × height` row-major: images as
 /// `array<vec4<f32>>`, flows as `array<vec2<f32>>`, confidences as `array<f32>` in [0, 1].
 pub struct ViewInputs<'a> {
@@ -361,6 +400,7 @@ pub struct ViewPasses {
     transfer: wgpu::ComputePipeline,
     holes_down: wgpu::ComputePipeline,
     holes_up: wgpu::ComputePipeline,
+    holes_radial: wgpu::ComputePipeline,
     pool: Mutex<Vec<PoolEntry>>,
     /// Timestamps of `views_from_flow`, reused from call to call.
     timer: Mutex<Timer>,
@@ -381,6 +421,7 @@ impl PassSet for ViewPasses {
             transfer: gpu.compute_pipeline("fuse_colour_transfer", "main")?,
             holes_down: gpu.compute_pipeline("holes_down", "main")?,
             holes_up: gpu.compute_pipeline("holes_up", "main")?,
+            holes_radial: gpu.compute_pipeline("holes_radial", "main")?,
             pool: Mutex::new(Vec::new()),
             timer: Mutex::new(Timer::new(gpu, 64)),
         })
@@ -581,6 +622,7 @@ impl ViewPasses {
                 t,
                 params,
                 None,
+                None,
                 out,
                 timer.as_deref_mut(),
             );
@@ -604,6 +646,7 @@ impl ViewPasses {
         t: f32,
         params: &ViewParams,
         targets: [&wgpu::Buffer; 2],
+        radial: Option<&RadialFill>,
         output: &wgpu::Buffer,
     ) -> Result<()> {
         let n = inputs.width as u64 * inputs.height as u64;
@@ -627,6 +670,7 @@ impl ViewPasses {
             t,
             params,
             Some(targets),
+            radial,
             output,
             None,
         );
@@ -742,6 +786,7 @@ impl ViewPasses {
         t: f32,
         params: &ViewParams,
         targets: Option<[&wgpu::Buffer; 2]>,
+        radial: Option<&RadialFill>,
         out: &wgpu::Buffer,
         mut timer: Option<&mut Timer>,
     ) {
@@ -828,6 +873,28 @@ impl ViewPasses {
             self.record_push_pull(&mut pass, &r.sizes, &r.diff.down, &r.diff.up);
             pass.set_pipeline(&self.transfer);
             pass.set_bind_group(0, &transfer_bind, &[]);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        if let Some(fill) = radial {
+            // The colour transfer is done with the difference pyramid: its finest level holds
+            // the copy that the search reads, so that no invocation sees another's output.
+            encoder.copy_buffer_to_buffer(&r.colour[0], 0, &r.diff.colour[0], 0, n * 16);
+            encoder.copy_buffer_to_buffer(&r.aux[0], 0, &r.diff.aux[0], 0, n * 8);
+            let u = gpu.uniform_buffer("holes_radial params", &fill.gpu_params(w, h, params));
+            let bind = gpu.bind_buffers(
+                "holes_radial",
+                &self.holes_radial,
+                &[
+                    &u,
+                    &r.diff.colour[0],
+                    &r.diff.aux[0],
+                    &r.colour[0],
+                    &r.aux[0],
+                ],
+            );
+            let mut pass = timed_pass(encoder, "views radial fill", timer.as_deref_mut());
+            pass.set_pipeline(&self.holes_radial);
+            pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
         {
@@ -939,6 +1006,59 @@ impl UploadedInputs {
 }
 
 impl Renderer {
+    /// The radial fill alone on a fused close-up given as host data (`colour` and
+    /// (coverage, parallax) per pixel, `width × height` row-major): what
+    /// [`reference::cpu_radial_fill`] computes, for tests and diagnostics.
+    pub fn radial_fill(
+        &self,
+        colour: &[[f32; 4]],
+        aux: &[[f32; 2]],
+        params: &RadialFillParams,
+    ) -> Result<reference::FusedPixels> {
+        let (w, h) = (params.width, params.height);
+        let n = w as usize * h as usize;
+        if n == 0 || colour.len() != n || aux.len() != n {
+            return Err(Error::Invalid(format!(
+                "radial fill input of {} colours and {} aux values does not match {w}x{h}",
+                colour.len(),
+                aux.len()
+            )));
+        }
+        let gpu = self.gpu();
+        gpu.check_size(w, h, MAX_BINDING_BYTES_PER_PIXEL)?;
+        let vp = self.pass_set::<ViewPasses>()?;
+        let colour_in = gpu.storage_buffer_init("radial fill colour in", colour);
+        let aux_in = gpu.storage_buffer_init("radial fill aux in", aux);
+        let colour_out = gpu.storage_buffer_init("radial fill colour out", colour);
+        let aux_out = gpu.storage_buffer_init("radial fill aux out", aux);
+        let u = gpu.uniform_buffer("holes_radial params", params);
+        let bind = gpu.bind_buffers(
+            "holes_radial",
+            &vp.holes_radial,
+            &[&u, &colour_in, &aux_in, &colour_out, &aux_out],
+        );
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("radial fill"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("holes_radial"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&vp.holes_radial);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let mut colour: Vec<[f32; 4]> = gpu.read_buffer(&colour_out)?;
+        let mut aux: Vec<[f32; 2]> = gpu.read_buffer(&aux_out)?;
+        colour.truncate(n);
+        aux.truncate(n);
+        Ok((colour, aux))
+    }
+
     /// Virtual views at every t from two images and their flows both ways (confidence 1 where
     /// none is given, e.g. for ground-truth flow). Uploads once, records every t into one
     /// encoder, reads back once at the end.

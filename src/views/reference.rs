@@ -4,7 +4,7 @@
 
 use super::{hole_level_sizes, ViewParams, ACCUM_SCALE};
 use crate::flow::reference::inside_image;
-use crate::gpu_data::ViewPassParams;
+use crate::gpu_data::{RadialFillParams, ViewPassParams};
 use crate::types::{FlowField, Image};
 
 /// u32s per target pixel in the reference's accumulator: per image r, g, b, a, confidence,
@@ -617,6 +617,93 @@ pub fn cpu_push_pull(
         }
     }
     colours.swap_remove(0)
+}
+
+/// A fused image before the hole filling: colour and (coverage, parallax) per pixel.
+pub type FusedPixels = (Vec<[f32; 4]>, Vec<[f32; 2]>);
+
+/// The close-up's radial fill (shaders/holes_radial.wgsl): the fused colour and
+/// (coverage, parallax) after the pass, which writes only the hole pixels.
+pub fn cpu_radial_fill(colour: &[[f32; 4]], aux: &[[f32; 2]], p: &RadialFillParams) -> FusedPixels {
+    struct Side {
+        parallax: f32,
+        colour: [f32; 4],
+        distance: f32,
+    }
+    let (w, h) = (p.width, p.height);
+    let pixel_at = |x: f32, y: f32| -> Option<usize> {
+        if x < 0.0 || y < 0.0 || x >= w as f32 || y >= h as f32 {
+            return None;
+        }
+        Some((y as u32 * w + x as u32) as usize)
+    };
+    let shows_surface = |a: [f32; 2]| a[0] >= p.min_coverage && a[1] < UNKNOWN_PARALLAX;
+    let search = |start: [f32; 2], dir: [f32; 2], steps: u32| -> Option<Side> {
+        for k in 1..=steps {
+            let at = |d: f32| pixel_at(start[0] + d * dir[0], start[1] + d * dir[1]);
+            let j = at(k as f32)?;
+            let a = aux[j];
+            if !shows_surface(a) {
+                continue;
+            }
+            let tol = p.tol_abs.max(p.tol_rel * a[1]);
+            let mut sum = colour[j];
+            let mut count = 1.0f32;
+            for r in 1..=p.run_length {
+                let Some(jr) = at(k as f32 + r as f32) else {
+                    break;
+                };
+                let b = aux[jr];
+                if !shows_surface(b) || (b[1] - a[1]).abs() > tol {
+                    break;
+                }
+                for c in 0..4 {
+                    sum[c] += colour[jr][c];
+                }
+                count += 1.0;
+            }
+            return Some(Side {
+                parallax: a[1],
+                colour: sum.map(|v| v / count),
+                distance: k as f32,
+            });
+        }
+        None
+    };
+    let mut out_colour = colour.to_vec();
+    let mut out_aux = aux.to_vec();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            if aux[i][0] > 0.0 {
+                continue;
+            }
+            let hp = [x as f32 + 0.5, y as f32 + 0.5];
+            let v = [p.cx - hp[0], p.cy - hp[1]];
+            let len = len2(v);
+            if len < 1.0 {
+                continue;
+            }
+            let dir = [v[0] / len, v[1] / len];
+            let toward = search(hp, dir, p.max_steps.min(len as u32));
+            let away = search(hp, [-dir[0], -dir[1]], p.max_steps);
+            let side = match (toward, away) {
+                (Some(t), Some(a)) => {
+                    if t.parallax <= a.parallax {
+                        t
+                    } else {
+                        a
+                    }
+                }
+                (Some(t), None) if p.zoom > 1.0 => t,
+                (None, Some(a)) if p.zoom < 1.0 => a,
+                _ => continue,
+            };
+            out_colour[i] = side.colour;
+            out_aux[i] = [(-side.distance / p.fade).exp(), UNKNOWN_PARALLAX];
+        }
+    }
+    (out_colour, out_aux)
 }
 
 /// The whole view at t on the CPU: keys, splats, fusion, hole filling.

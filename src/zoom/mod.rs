@@ -8,8 +8,9 @@
 //! layers (the area enclosed by a near object's edge joins it), parallax smoothed within layers
 //! and not across them, m clamped where the dolly would reach the surface, and the target
 //! `c + m (q − c)` with q the pixel's position in the view at t. The view passes then splat both
-//! images to those targets with their z-test, fuse them by t and fill the holes from the
-//! background side ([`ViewPasses::record_to_targets`]).
+//! images to those targets with their z-test, fuse them by t and fill the holes: first along the
+//! lines through c from the farther of the two surfaces that bound them there
+//! ([`RadialFill`]), then from the background side ([`ViewPasses::record_to_targets`]).
 //!
 //! Three tiny reductions go through the host, each one small histogram read back once: the
 //! direction histogram (baseline direction and the largest |F|), the parallax histogram (layer
@@ -24,7 +25,7 @@ use crate::gpu::{groups, Gpu, GpuError};
 use crate::gpu_data::ZoomPassParams;
 use crate::render::{PassSet, Renderer};
 use crate::types::{FlowField, Image, Mask};
-use crate::views::{check_t, ViewParams, ViewPasses};
+use crate::views::{check_t, RadialFill, ViewParams, ViewPasses};
 
 /// Largest zoom accepted (and smallest: above 0).
 pub const ZOOM_MAX: f32 = 8.0;
@@ -73,6 +74,9 @@ pub struct ZoomParams {
     pub max_magnification: f32,
     /// Smallest fraction of the pixels a parallax layer must hold to get its own threshold.
     pub min_layer_fraction: f32,
+    /// Fill the holes the zoom opens along the lines through the centre first
+    /// ([`RadialFill`]); `false`: the background-biased push-pull alone, as in the views.
+    pub radial_fill: bool,
 }
 
 impl Default for ZoomParams {
@@ -86,6 +90,7 @@ impl Default for ZoomParams {
             centre_radius: None,
             max_magnification: 8.0,
             min_layer_fraction: 0.01,
+            radial_fill: true,
         }
     }
 }
@@ -596,6 +601,11 @@ impl Renderer {
             (w, h, 2),
         );
         let inputs = uploaded.inputs();
+        // At s = 1 nothing moves, and the close-up must be the view at t, holes and all.
+        let radial = (params.radial_fill && params.s != 1.0).then_some(RadialFill {
+            centre,
+            zoom: params.s,
+        });
         let view = gpu.storage_buffer("zoom view at t", bytes);
         let closeup = gpu.storage_buffer("zoom close-up", bytes);
         let simple = gpu.storage_buffer("zoom simple", bytes);
@@ -616,6 +626,7 @@ impl Renderer {
             params.t,
             view_params,
             [&targets[0], &targets[1]],
+            radial.as_ref(),
             &closeup,
         )?;
         let bind = gpu.bind_buffers(
