@@ -421,5 +421,16 @@ fn zoom_rejects_bad_input() {
     for p in [&out, &simple, &overlay, &mask] {
         assert!(std::path::Path::new(p).exists(), "{p}");
     }
+    // Both hole fillings run; an unknown one is a usage error.
+    for (fill, code) in [("pyramid", 0), ("radial", 0), ("sideways", 2)] {
+        let r =
+            common::closeup_cli(&["zoom", a, b, "--zoom", "2", "--hole-fill", fill, "-o", &out]);
+        assert_eq!(
+            r.status.code(),
+            Some(code),
+            "{fill}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
