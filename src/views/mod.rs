@@ -218,16 +218,16 @@ pub struct RadialFill {
 
 impl RadialFill {
     /// The pass's uniform for an image of `width × height`. The lengths scale with the long
-    /// side L: a search reaches L/2, the mean takes L/20 pixels, and the share falls by 1/e
-    /// every L/4 searched (measured at 640×480 against L/8 … L/16 and a hard cut-off, see the
-    /// README).
+    /// side L: a search reaches L/2, the mean takes L/10 pixels, and the share falls by 1/e
+    /// every L/4 searched (measured at 640×480 and 320×240 against other lengths and a hard
+    /// cut-off, see the README).
     pub fn gpu_params(&self, width: u32, height: u32, view: &ViewParams) -> RadialFillParams {
         let long = width.max(height);
         RadialFillParams {
             width,
             height,
             max_steps: (long / 2).max(1),
-            run_length: (long / 20).max(4),
+            run_length: (long / 10).max(4),
             cx: self.centre[0],
             cy: self.centre[1],
             min_coverage: RADIAL_MIN_COVERAGE,
