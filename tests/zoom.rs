@@ -32,6 +32,28 @@ fn gt_zoom(s: &RenderedScene, params: &ZoomParams) -> ZoomOutput {
         .expect("close-up from ground-truth flow")
 }
 
+/// A close-up from hand-made images and their exact flows (confidence 1).
+fn exact_zoom(
+    a: &Image,
+    b: &Image,
+    flow_ab: &closeup::FlowField,
+    flow_ba: &closeup::FlowField,
+    params: &ZoomParams,
+) -> ZoomOutput {
+    common::renderer()
+        .zoom_from_flow(
+            a,
+            b,
+            flow_ab,
+            flow_ba,
+            None,
+            None,
+            params,
+            &ViewParams::default(),
+        )
+        .expect("close-up from exact flow")
+}
+
 fn all_finite(img: &Image) -> bool {
     img.pixels.iter().flatten().all(|v| v.is_finite())
 }
@@ -136,18 +158,7 @@ fn clamping_stays_finite_and_is_reported() {
     assert!(all_finite(&out.image));
     let flat = Image::filled(W, H, [0.3, 0.5, 0.7, 1.0]);
     let zero = closeup::FlowField::zeros(W, H);
-    let out = common::renderer()
-        .zoom_from_flow(
-            &flat,
-            &flat,
-            &zero,
-            &zero,
-            None,
-            None,
-            &ZoomParams::default(),
-            &ViewParams::default(),
-        )
-        .unwrap();
+    let out = exact_zoom(&flat, &flat, &zero, &zero, &ZoomParams::default());
     assert!(all_finite(&out.image) && !out.clamped);
     assert_eq!(out.parallax_centre, 0.0);
 }
@@ -196,18 +207,7 @@ fn the_band_a_dolly_opens_above_a_near_edge_is_filled_from_behind() {
             centre: Some([48.0, cy]),
             ..Default::default()
         };
-        let out = common::renderer()
-            .zoom_from_flow(
-                &a,
-                &b,
-                &flow_ab,
-                &flow_ba,
-                None,
-                None,
-                &params,
-                &ViewParams::default(),
-            )
-            .unwrap();
+        let out = exact_zoom(&a, &b, &flow_ab, &flow_ba, &params);
         assert!(
             (out.parallax_centre - 16.0).abs() < 0.1,
             "{}",
@@ -303,18 +303,7 @@ fn a_zoom_fills_what_it_uncovers_from_the_surface_behind_the_occluder() {
             radial_fill,
             ..Default::default()
         };
-        common::renderer()
-            .zoom_from_flow(
-                &a,
-                &b,
-                &flow_ab,
-                &flow_ba,
-                None,
-                None,
-                &params,
-                &ViewParams::default(),
-            )
-            .unwrap()
+        exact_zoom(&a, &b, &flow_ab, &flow_ba, &params)
     };
     let (radial, pyramid) = (zoom(true), zoom(false));
     assert!(

@@ -636,7 +636,9 @@ impl ViewPasses {
     /// local magnification m, and the pixel is splatted as ⌈m⌉² (at most 16) sub-samples over
     /// its m × m footprint. Keys, z-test, fusion by t and hole filling are those of the views; a
     /// target that is exactly the scaled-flow position with m = 1 splats exactly like a view.
-    /// This is how the close-up (DESIGN §2.6) reuses the view machinery.
+    /// This is how the close-up (DESIGN §2.6) reuses the view machinery. With `radial`, the
+    /// close-up's holes are first filled along the lines through its centre ([`RadialFill`]).
+    /// The push-pull then fills the rest.
     #[allow(clippy::too_many_arguments)]
     pub fn record_to_targets(
         &self,

@@ -640,8 +640,9 @@ pub fn cpu_radial_fill(colour: &[[f32; 4]], aux: &[[f32; 2]], p: &RadialFillPara
     let shows_surface = |a: [f32; 2]| a[0] >= p.min_coverage && a[1] < UNKNOWN_PARALLAX;
     let search = |start: [f32; 2], dir: [f32; 2], steps: u32| -> Option<Side> {
         for k in 1..=steps {
-            let at = |d: f32| pixel_at(start[0] + d * dir[0], start[1] + d * dir[1]);
-            let j = at(k as f32)?;
+            // The same sums as the shader's: the run's steps start from the found point.
+            let q = [start[0] + k as f32 * dir[0], start[1] + k as f32 * dir[1]];
+            let j = pixel_at(q[0], q[1])?;
             let a = aux[j];
             if !shows_surface(a) {
                 continue;
@@ -650,7 +651,7 @@ pub fn cpu_radial_fill(colour: &[[f32; 4]], aux: &[[f32; 2]], p: &RadialFillPara
             let mut sum = colour[j];
             let mut count = 1.0f32;
             for r in 1..=p.run_length {
-                let Some(jr) = at(k as f32 + r as f32) else {
+                let Some(jr) = pixel_at(q[0] + r as f32 * dir[0], q[1] + r as f32 * dir[1]) else {
                     break;
                 };
                 let b = aux[jr];
