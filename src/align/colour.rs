@@ -471,22 +471,13 @@ impl Renderer {
             &passes.histogram,
             &[&params, &src, &hist],
         );
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("colour_histogram"),
-            });
-        encoder.clear_buffer(&hist, 0, None);
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("colour_histogram"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&passes.histogram);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups(n, PIXELS_PER_GROUP), 1, 1);
-        }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.submit_pass(
+            "colour_histogram",
+            &passes.histogram,
+            &bind,
+            [groups(n, PIXELS_PER_GROUP), 1, 1],
+            &[&hist],
+        );
         let counts: Vec<u32> = gpu.read_buffer(&hist)?;
         let b = BINS as usize;
         Ok(Histograms {
@@ -528,21 +519,13 @@ impl Renderer {
             &passes.apply,
             &[&params, &src, &table, &dst],
         );
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("colour_apply_lut"),
-            });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("colour_apply_lut"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&passes.apply);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
-        }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.submit_pass(
+            "colour_apply_lut",
+            &passes.apply,
+            &bind,
+            [groups(w, 8), groups(h, 8), 1],
+            &[],
+        );
         let mut pixels: Vec<[f32; 4]> = gpu.read_buffer(&dst)?;
         pixels.truncate(w as usize * h as usize);
         Ok(Image {

@@ -359,22 +359,13 @@ impl Renderer {
             &passes.joint,
             &[&params, &src_a, &src_b, &vectors, &mask, &hist],
         );
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("colour_joint_histogram"),
-            });
-        encoder.clear_buffer(&hist, 0, None);
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("colour_joint_histogram"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&passes.joint);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
-        }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.submit_pass(
+            "colour_joint_histogram",
+            &passes.joint,
+            &bind,
+            [groups(w, 8), groups(h, 8), 1],
+            &[&hist],
+        );
         let counts: Vec<u32> = gpu.read_buffer(&hist)?;
         let per = (bins * bins) as usize;
         Ok(JointHistograms {

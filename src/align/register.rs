@@ -325,21 +325,13 @@ impl Renderer {
         let src_buf = gpu.storage_buffer_init("register_warp src", &src.pixels);
         let dst = gpu.storage_buffer("register_warp dst", width as u64 * height as u64 * 16);
         let bind = gpu.bind_buffers("register_warp", &passes.warp, &[&params, &src_buf, &dst]);
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("register_warp"),
-            });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("register_warp"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&passes.warp);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups(width, 8), groups(height, 8), 1);
-        }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.submit_pass(
+            "register_warp",
+            &passes.warp,
+            &bind,
+            [groups(width, 8), groups(height, 8), 1],
+            &[],
+        );
         let mut pixels: Vec<[f32; 4]> = gpu.read_buffer(&dst)?;
         pixels.truncate(width as usize * height as usize);
         Ok(Image {

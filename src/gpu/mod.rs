@@ -445,6 +445,34 @@ impl Gpu {
         })
     }
 
+    /// Submits one compute pass of `pipeline` with `bind` over `workgroups`, after clearing the
+    /// buffers in `clear`: the whole GPU work of a one-off pass whose result is read back next.
+    pub fn submit_pass(
+        &self,
+        label: &str,
+        pipeline: &wgpu::ComputePipeline,
+        bind: &wgpu::BindGroup,
+        workgroups: [u32; 3],
+        clear: &[&wgpu::Buffer],
+    ) {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+        for buffer in clear {
+            encoder.clear_buffer(buffer, 0, None);
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(label),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind, &[]);
+            pass.dispatch_workgroups(workgroups[0], workgroups[1], workgroups[2]);
+        }
+        self.queue.submit([encoder.finish()]);
+    }
+
     /// Copies `buffer` into a mappable staging buffer, waits, and returns its contents.
     /// Used only at the end of a pipeline (and by tests), never in the middle of one.
     pub fn read_buffer<T: Pod>(&self, buffer: &wgpu::Buffer) -> Result<Vec<T>, GpuError> {

@@ -1039,21 +1039,13 @@ impl Renderer {
             &vp.holes_radial,
             &[&u, &colour_in, &aux_in, &colour_out, &aux_out],
         );
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("radial fill"),
-            });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("holes_radial"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&vp.holes_radial);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(groups(w, 8), groups(h, 8), 1);
-        }
-        gpu.queue.submit([encoder.finish()]);
+        gpu.submit_pass(
+            "holes_radial",
+            &vp.holes_radial,
+            &bind,
+            [groups(w, 8), groups(h, 8), 1],
+            &[],
+        );
         let mut colour: Vec<[f32; 4]> = gpu.read_buffer(&colour_out)?;
         let mut aux: Vec<[f32; 2]> = gpu.read_buffer(&aux_out)?;
         colour.truncate(n);
