@@ -8,6 +8,9 @@ the same size, with warm-up runs first; wall time per interpolated frame is comp
     pip install opencv-python-headless numpy
     cargo build --release
     python3 scripts/bench_vs_dis.py --size 1280x720 --frames 20
+
+Any other argument goes to `closeup bench` as it is, so a job's own pipeline flags can be timed,
+e.g. `python3 scripts/bench_vs_dis.py --flow-max-work-pixels 80000`.
 """
 import argparse
 import json
@@ -45,7 +48,7 @@ def main():
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--resample", default="cubic", choices=["cubic", "splat"],
                     help="closeup's resampling of the views (closeup bench --resample)")
-    args = ap.parse_args()
+    args, closeup_flags = ap.parse_known_args()
     w, h = (int(v) for v in args.size.lower().split("x"))
 
     a = cv2.resize(cv2.imread(args.a, cv2.IMREAD_COLOR), (w, h), interpolation=cv2.INTER_AREA)
@@ -70,7 +73,7 @@ def main():
     del f
 
     cmd = [args.closeup, "bench", "--size", f"{w}x{h}", "--frames", str(args.frames), "--json", "--quiet",
-           "--resample", args.resample]
+           "--resample", args.resample] + closeup_flags
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     ours = json.loads(out)
     result = {
@@ -84,12 +87,15 @@ def main():
         "closeup_flow_gpu_ms": ours.get("flow_gpu_ms"),
         "ratio_wall_vs_dis": round(ours["wall_ms_per_frame"] / dis_ms, 3),
         "adapter": ours["adapter"],
+        "closeup_flags": closeup_flags,
         "passes": ours["passes"],
     }
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         print(f"size {w}x{h}, {args.frames} frames, adapter {ours['adapter']}")
+        if closeup_flags:
+            print(f"closeup flags: {' '.join(closeup_flags)}")
         print(f"DIS-medium + backward warp:  {dis_ms:8.2f} ms/frame (DIS one direction {dis_one_direction_ms:.2f} ms)")
         print(f"closeup (wall, with I/O):    {ours['wall_ms_per_frame']:8.2f} ms/frame  -> ratio {result['ratio_wall_vs_dis']:.2f}x")
         if ours.get("gpu_ms_per_frame") is not None:

@@ -486,6 +486,41 @@ fn bench_json_has_the_documented_fields() {
     }
 }
 
+/// `bench` takes the pipeline's flags, so that what it times is what a job would run: a flow
+/// without the variational refinement has no such pass in its profile, and a bad flow
+/// parameter is a usage error as it is for `interpolate`.
+#[test]
+fn bench_times_the_pipeline_it_is_given() {
+    let passes = |extra: &[&str]| -> Option<Vec<String>> {
+        let mut args = vec![
+            "bench", "--size", "64x48", "--frames", "1", "--warmup", "0", "--json", "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let out = closeup(&args);
+        assert_success(&out);
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("bench --json");
+        (json["timestamps"] == true).then(|| {
+            json["passes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p["name"].as_str().unwrap().to_string())
+                .collect()
+        })
+    };
+    let has_variational = |names: &[String]| names.iter().any(|n| n == "flow variational");
+    if let Some(names) = passes(&[]) {
+        assert!(has_variational(&names), "{names:?}");
+        let names = passes(&["--flow-variational-iterations", "0", "--resample", "splat"]).unwrap();
+        assert!(!has_variational(&names), "{names:?}");
+    }
+    let line = assert_one_line_error(
+        &closeup(&["bench", "--size", "64x48", "--flow-levels", "0"]),
+        2,
+    );
+    assert!(line.contains("levels"), "{line}");
+}
+
 /// Bits per channel of a PNG on disk.
 fn png_depth(path: &Path) -> closeup::io::BitDepth {
     closeup::io::read_image_with_info(path).unwrap().1.bit_depth

@@ -6,10 +6,9 @@ use clap::Args;
 use serde::Serialize;
 
 use closeup::gpu::PassTiming;
-use closeup::pipeline::PipelineOptions;
 use closeup::Image;
 
-use super::{CliResult, Failure, GlobalArgs};
+use super::{CliResult, Failure, GlobalArgs, PipelineArgs};
 
 #[derive(Args)]
 pub struct BenchArgs {
@@ -29,14 +28,15 @@ pub struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// How the views resample the images (see `closeup interpolate --help`).
-    #[arg(long, default_value = "cubic", value_name = "cubic|splat")]
-    resample: String,
     /// The pair to interpolate (defaults: the bundled Big Buck Bunny frames 50 and 52).
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/bbb/frame_050.png"))]
     a: PathBuf,
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/bbb/frame_052.png"))]
     b: PathBuf,
+    /// The same pipeline flags as `interpolate` (colour, registration, resampling, flow), so
+    /// that the settings a job will run with are the ones timed.
+    #[command(flatten)]
+    pipeline: PipelineArgs,
 }
 
 /// The `--json` object (documented in the README).
@@ -74,6 +74,7 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
     if args.frames == 0 {
         return Err(Failure::Usage("--frames must be at least 1".into()));
     }
+    let options = args.pipeline.options()?;
     let a = closeup::io::read_image(&args.a).map_err(closeup::Error::from)?;
     let b = closeup::io::read_image(&args.b).map_err(closeup::Error::from)?;
     let (a, b) = (a.resized(width, height), b.resized(width, height));
@@ -82,8 +83,6 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
         .gpu()
         .check_size(width, height, closeup::views::MAX_BINDING_BYTES_PER_PIXEL)
         .map_err(closeup::Error::from)?;
-    let mut options = PipelineOptions::for_video();
-    options.views.resampling = super::parse_resample(&args.resample)?;
     let ts = [0.5f32];
 
     let frame = |a: &Image, b: &Image| -> closeup::Result<(Vec<Image>, Vec<PassTiming>)> {

@@ -171,7 +171,7 @@ pub fn read_pair(a: &std::path::Path, b: &std::path::Path) -> Result<Pair, Failu
     })
 }
 
-/// The pipeline options shared by flow, interpolate, zoom and sequence.
+/// The pipeline options shared by flow, interpolate, zoom, sequence, eval and bench.
 #[derive(Args, Clone)]
 pub struct PipelineArgs {
     /// Colour correction (paper §2.2): `flow` corrects only what the flow estimator sees,
