@@ -519,6 +519,11 @@ fn bench_times_the_pipeline_it_is_given() {
         2,
     );
     assert!(line.contains("levels"), "{line}");
+    let line = assert_one_line_error(
+        &closeup(&["bench", "--size", "64x48", "--register", "auto"]),
+        2,
+    );
+    assert!(line.contains("--register"), "{line}");
 }
 
 /// Bits per channel of a PNG on disk.

@@ -75,6 +75,15 @@ pub fn run(global: &GlobalArgs, args: BenchArgs) -> CliResult {
         return Err(Failure::Usage("--frames must be at least 1".into()));
     }
     let options = args.pipeline.options()?;
+    // The benchmark times the real-time path, which keeps everything on the GPU between the
+    // passes; registration is a host step of its own (`interpolate --register`).
+    if options.register != closeup::align::RegisterMode::Off {
+        return Err(Failure::Usage(format!(
+            "--register {}: bench times the GPU-resident interpolation, which does not register \
+             (video frames share one image plane); time `interpolate --register` instead",
+            args.pipeline.register
+        )));
+    }
     let a = closeup::io::read_image(&args.a).map_err(closeup::Error::from)?;
     let b = closeup::io::read_image(&args.b).map_err(closeup::Error::from)?;
     let (a, b) = (a.resized(width, height), b.resized(width, height));
