@@ -33,8 +33,8 @@ pub struct BenchArgs {
     a: PathBuf,
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/bbb/frame_052.png"))]
     b: PathBuf,
-    /// The same pipeline flags as `interpolate` (colour, registration, resampling, flow), so
-    /// that the settings a job will run with are the ones timed.
+    /// The same pipeline flags as `interpolate` (colour, resampling, flow), so that the
+    /// settings a job will run with are the ones timed; `--register` must stay `off`.
     #[command(flatten)]
     pipeline: PipelineArgs,
 }
