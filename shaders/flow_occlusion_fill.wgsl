@@ -3,14 +3,27 @@
 // smoothing only carried in a blend of whatever surrounds it, often the occluder's motion. It
 // belongs to one of the surfaces next to it, and a neighbouring surface of its own colour is the
 // likeliest: each such pixel looks along eight directions for the first pixel that is not
-// occluded and takes the flow of the one whose colour is nearest its own. The check itself is
-// flow_fb_check's (without the texture factor), run on both directions before either is filled.
-// Two entry points: `classify` copies every pixel that is not occluded and appends the occluded
-// ones to a list, and `march` (an indirect dispatch over the list) fills them. On lavapipe a
-// workgroup with a single occluded pixel would otherwise run the whole march for all of its
-// invocations; over the list every invocation marches for a pixel of its own. The list's order
-// depends on the threads, but each pixel's fill depends on the inputs alone, so the output does
-// not.
+// occluded, within the radius, and takes the flow of the one whose colour is nearest its own. The
+// check itself is flow_fb_check's (without the texture factor), run on both directions before
+// either is filled.
+//
+// `classify` marks the occluded pixels, copies every flow and lists the occluded pixels;
+// `mark_spans` (an indirect dispatch over the list) records where each line segment has them. On
+// lavapipe the span arithmetic inside `classify`'s branch cost its time on every pixel, occluded or
+// not, while over the list it costs only where there are occluded pixels. The search then runs as
+// scans along lines, not as a march from each occluded pixel: one dispatch per family of lines
+// (rows, columns, diagonals, anti-diagonals), each invocation a segment of one line, scanned once
+// along the step and once against it while it carries the nearest pixel that is not occluded. A
+// march costs (occluded pixels) × 8 × (steps to the first hit); on a pair that does not match (a
+// scene cut) nearly every pixel is occluded and nothing is hit, and at 1280×720 the march took 12
+// to 24 s a frame on lavapipe (days differ), the scans 0.3 to 0.7 s. A scan reads each pixel at
+// most a fixed number of times, whatever the flows. The directions are offered in the order of
+// src/flow/reference.rs `cpu_occlusion_fill` (rows +x then −x, columns +y then −y, (1, 1),
+// (−1, −1), (1, −1), (−1, 1)), one dispatch after the other, and a later one replaces the held
+// pixel only where its colour is strictly nearer, the reference's tie rule, so the result is the
+// same.
+// Each pixel lies on one line of each family and one segment of it, so no two invocations of a
+// dispatch write the same pixel.
 #import common
 
 // Keep in sync with `OcclusionFillParams` in src/gpu_data.rs.
@@ -19,7 +32,8 @@ struct OcclusionFillParams {
     height: u32,
     // Farthest step (pixels) along each direction.
     radius: u32,
-    _pad: u32,
+    // Pixels of a line per invocation of a scan; each also reads `radius` beyond both ends.
+    segment: u32,
 }
 
 // exp(−(e/threshold)²) below this means e > threshold (`OCCLUDED_BELOW` in src/flow/mod.rs).
@@ -32,96 +46,231 @@ const OCCLUDED_BELOW: f32 = 0.36787944;
 // The colours of the image the flow starts from (RGBA; alpha unused).
 @group(0) @binding(3) var<storage, read> colour: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> filled: array<vec2<f32>>;
-// The occluded pixels' indices, `args[3]` of them.
-@group(0) @binding(5) var<storage, read_write> list: array<u32>;
-// The march's indirect dispatch (workgroups x, y, z) and the list's length; the host sets it to
-// (0, 1, 1, 0) before `classify`.
-@group(0) @binding(6) var<storage, read_write> args: array<atomic<u32>, 4>;
+// 1 where the pixel is occluded, else 0: cleared by the host, marked by `classify`, read by the
+// scans. It is apart from `nearest` because a scan reads it beyond its own segment, where
+// another invocation of the same dispatch writes `nearest`.
+@group(0) @binding(5) var<storage, read_write> occluded: array<u32>;
+// Of each occluded pixel, 1 + the index of the pixel whose flow it holds, 0 for none yet (the
+// host clears it); only the invocation that owns the pixel in a scan reads or writes it.
+@group(0) @binding(6) var<storage, read_write> nearest: array<u32>;
+// Per segment of each family's lines (`segment_slot`), the span of its occluded pixels: at
+// 2 × slot `segment` − (the first one's position in the segment), at 2 × slot + 1 the last one's
+// position + 1, so 0 and 0 where it has none (the host clears it before `classify`). A scan
+// skips a segment with none, which most are on a pair that matches, and reads little more than
+// the span of the others.
+@group(0) @binding(7) var<storage, read_write> span: array<atomic<u32>>;
+// The occluded pixels' indices, `args[3]` of them, in the order of the threads (each pixel's
+// span marks are the same whatever the order).
+@group(0) @binding(8) var<storage, read_write> list: array<u32>;
+// The indirect dispatch of `mark_spans` (workgroups x, y, z) and the list's length; the host
+// sets it to (0, 1, 1, 0) before `classify`.
+@group(0) @binding(9) var<storage, read_write> args: array<atomic<u32>, 4>;
 
-// Invocations per workgroup of `march`: its @workgroup_size.
-const MARCH_GROUP: u32 = 64u;
-// Most workgroups of the march's dispatch: WebGPU's guaranteed limit per dimension. Beyond
-// 64 × 65535 occluded pixels (a 4K pair that does not match) each invocation takes several.
-const MAX_MARCH_GROUPS: u32 = 65535u;
+// Invocations per workgroup of the scans, along the lines of a family: their @workgroup_size.
+const SCAN_GROUP: u32 = 64u;
+// Invocations per workgroup of `mark_spans`: its @workgroup_size.
+const MARK_GROUP: u32 = 64u;
+// Most workgroups of the dispatch of `mark_spans`: WebGPU's guaranteed limit per dimension.
+// Beyond 64 × 65535 occluded pixels (a 4K pair that does not match) each invocation takes
+// several.
+const MAX_MARK_GROUPS: u32 = 65535u;
+
+// Segments of a line of `length` pixels.
+fn segments(length: u32) -> u32 {
+    return (length + params.segment - 1u) / params.segment;
+}
+
+// The slot in `span` of segment `part` of line `line` of `family` (0 rows, 1 columns,
+// 2 diagonals, 3 anti-diagonals): each family's lines in order, as many slots a line as its
+// family's longest line has segments.
+fn segment_slot(family: u32, line: u32, part: u32) -> u32 {
+    let w = params.width;
+    let h = params.height;
+    let diagonal = segments(min(w, h));
+    let columns = h * segments(w);
+    let diagonals = columns + w * segments(h);
+    if family == 0u {
+        return line * segments(w) + part;
+    } else if family == 1u {
+        return columns + line * segments(h) + part;
+    } else if family == 2u {
+        return diagonals + line * diagonal + part;
+    }
+    return diagonals + (w + h - 1u) * diagonal + line * diagonal + part;
+}
 
 // A match outside the image is not an occlusion: the surface left the frame, and the flow it
 // has (carried from inside) is what the views need there.
-fn is_occluded(x: u32, y: u32) -> bool {
-    let i = y * params.width + x;
+fn is_occluded(i: u32, x: u32, y: u32) -> bool {
     let q = vec2<f32>(f32(x) + 0.5, f32(y) + 0.5) + flow[i];
     return consistency[i] < OCCLUDED_BELOW && inside_image(q, params.width, params.height);
 }
 
-// The first pixel that is not occluded from (x, y) along `step`, within the radius: its colour
-// distance to `own` (sum over R, G, B) and its flow; distance −1 when there is none.
-fn march_along(x: i32, y: i32, step: vec2<i32>, own: vec3<f32>) -> vec3<f32> {
-    var px = x;
-    var py = y;
-    for (var k = 0u; k < params.radius; k++) {
-        px += step.x;
-        py += step.y;
-        if px < 0 || py < 0 || px >= i32(params.width) || py >= i32(params.height) {
-            break;
-        }
-        if !is_occluded(u32(px), u32(py)) {
-            let j = u32(py) * params.width + u32(px);
-            let diff = abs(colour[j].rgb - own);
-            return vec3<f32>(diff.x + diff.y + diff.z, flow[j]);
-        }
-    }
-    return vec3<f32>(-1.0, 0.0, 0.0);
-}
-
-// The candidate with the smaller colour distance; on a tie the earlier (`best`) stays.
-fn nearer(best: vec3<f32>, candidate: vec3<f32>) -> vec3<f32> {
-    if candidate.x >= 0.0 && (best.x < 0.0 || candidate.x < best.x) {
-        return candidate;
-    }
-    return best;
+// Every entry point takes all the bindings, so that the host binds the same buffers by position
+// to each.
+fn bind_all() {
+    _ = &flow;
+    _ = &consistency;
+    _ = &colour;
+    _ = &filled;
+    _ = &occluded;
+    _ = &nearest;
+    _ = &span;
+    _ = &list;
+    _ = &args;
 }
 
 @compute @workgroup_size(8, 8)
 fn classify(@builtin(global_invocation_id) id: vec3<u32>) {
-    // Kept in this entry point's bindings so that both take the same buffers in the same order
-    // (the host binds them by position).
-    _ = &colour;
+    bind_all();
     if id.x >= params.width || id.y >= params.height {
         return;
     }
     let i = id.y * params.width + id.x;
-    if !is_occluded(id.x, id.y) {
-        filled[i] = flow[i];
+    filled[i] = flow[i];
+    if !is_occluded(i, id.x, id.y) {
         return;
     }
+    occluded[i] = 1u;
     let k = atomicAdd(&args[3], 1u);
     list[k] = i;
-    if k % MARCH_GROUP == 0u && k / MARCH_GROUP < MAX_MARCH_GROUPS {
+    if k % MARK_GROUP == 0u && k / MARK_GROUP < MAX_MARK_GROUPS {
         atomicAdd(&args[0], 1u);
     }
 }
 
-@compute @workgroup_size(64)
-fn march(@builtin(global_invocation_id) id: vec3<u32>) {
+@compute @workgroup_size(MARK_GROUP)
+fn mark_spans(@builtin(global_invocation_id) id: vec3<u32>) {
+    bind_all();
     let count = atomicLoad(&args[3]);
-    let stride = atomicLoad(&args[0]) * MARCH_GROUP;
+    let stride = atomicLoad(&args[0]) * MARK_GROUP;
+    let h = params.height;
     for (var k = id.x; k < count; k += stride) {
-        fill_one(list[k]);
+        // The line and the position along it of each family, as the scans number them.
+        let x = list[k] % params.width;
+        let y = list[k] / params.width;
+        widen_span(0u, y, x);
+        widen_span(1u, x, y);
+        widen_span(2u, x + (h - 1u) - y, min(x, y));
+        widen_span(3u, x + y, min(x, h - 1u - y));
     }
 }
 
-fn fill_one(i: u32) {
-    let x = i32(i % params.width);
-    let y = i32(i / params.width);
-    // The directions in a fixed order (ties go to the earlier), so the result does not depend on
-    // the order of the invocations either: they read `flow`, and write only `filled`.
+// Adds the occluded pixel at `position` along line `line` of `family` to its segment's span.
+fn widen_span(family: u32, line: u32, position: u32) {
+    let s = params.segment;
+    let slot = segment_slot(family, line, position / s);
+    let offset = position % s;
+    atomicMax(&span[2u * slot], s - offset);
+    atomicMax(&span[2u * slot + 1u], offset + 1u);
+}
+
+// Offers pixel j to occluded pixel i: held where i holds none yet or j's colour is strictly
+// nearer i's than the held one's (the distance: the sum over R, G, B).
+fn offer(i: u32, j: u32) {
     let own = colour[i].rgb;
-    var best = march_along(x, y, vec2<i32>(1, 0), own);
-    best = nearer(best, march_along(x, y, vec2<i32>(-1, 0), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(0, 1), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(0, -1), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(1, 1), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(-1, -1), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(1, -1), own));
-    best = nearer(best, march_along(x, y, vec2<i32>(-1, 1), own));
-    filled[i] = select(flow[i], best.yz, best.x >= 0.0);
+    let diff = abs(colour[j].rgb - own);
+    let held = nearest[i];
+    if held != 0u {
+        let held_diff = abs(colour[held - 1u].rgb - own);
+        if !(diff.x + diff.y + diff.z < held_diff.x + held_diff.y + held_diff.z) {
+            return;
+        }
+    }
+    nearest[i] = j + 1u;
+    filled[i] = flow[j];
+}
+
+fn pixel_index(p: vec2<i32>) -> u32 {
+    return u32(p.y) * params.width + u32(p.x);
+}
+
+// The segment `part` of the line of `length` pixels from `start` by `step`: first along the step
+// (each occluded pixel's nearest non-occluded pixel ahead), then against it. Only the span of
+// its occluded pixels and the way to the nearest non-occluded pixel beyond each end are read.
+fn scan(family: u32, line: u32, start: vec2<i32>, step: vec2<i32>, length: i32, part: u32) {
+    let slot = segment_slot(family, line, part);
+    let from_first = atomicLoad(&span[2u * slot]);
+    if from_first == 0u || i32(part * params.segment) >= length {
+        return;
+    }
+    let base = i32(part * params.segment);
+    let first = base + i32(params.segment - from_first);
+    let last = base + i32(atomicLoad(&span[2u * slot + 1u])) - 1;
+    let radius = i32(params.radius);
+    // Line position of the nearest pixel ahead that is not occluded; −1 for none.
+    var clear = -1;
+    for (var k = last + 1; k < min(last + 1 + radius, length); k++) {
+        if occluded[pixel_index(start + k * step)] == 0u {
+            clear = k;
+            break;
+        }
+    }
+    for (var k = last; k >= first; k--) {
+        let i = pixel_index(start + k * step);
+        if occluded[i] == 0u {
+            clear = k;
+        } else if clear >= 0 && clear - k <= radius {
+            offer(i, pixel_index(start + clear * step));
+        }
+    }
+    clear = -1;
+    for (var k = first - 1; k >= max(first - radius, 0); k--) {
+        if occluded[pixel_index(start + k * step)] == 0u {
+            clear = k;
+            break;
+        }
+    }
+    for (var k = first; k <= last; k++) {
+        let i = pixel_index(start + k * step);
+        if occluded[i] == 0u {
+            clear = k;
+        } else if clear >= 0 && k - clear <= radius {
+            offer(i, pixel_index(start + clear * step));
+        }
+    }
+}
+
+// Rows: +x, then −x. Invocation x: the row; y: the segment.
+@compute @workgroup_size(SCAN_GROUP)
+fn scan_rows(@builtin(global_invocation_id) id: vec3<u32>) {
+    bind_all();
+    if id.x < params.height {
+        scan(0u, id.x, vec2<i32>(0, i32(id.x)), vec2<i32>(1, 0), i32(params.width), id.y);
+    }
+}
+
+// Columns: +y, then −y.
+@compute @workgroup_size(SCAN_GROUP)
+fn scan_columns(@builtin(global_invocation_id) id: vec3<u32>) {
+    bind_all();
+    if id.x < params.width {
+        scan(1u, id.x, vec2<i32>(i32(id.x), 0), vec2<i32>(0, 1), i32(params.height), id.y);
+    }
+}
+
+// Diagonals x − y = id.x − (height − 1): (1, 1), then (−1, −1).
+@compute @workgroup_size(SCAN_GROUP)
+fn scan_diagonals(@builtin(global_invocation_id) id: vec3<u32>) {
+    bind_all();
+    let w = i32(params.width);
+    let h = i32(params.height);
+    let line = i32(id.x);
+    if line < w + h - 1 {
+        let start = vec2<i32>(max(0, line - (h - 1)), max(0, (h - 1) - line));
+        scan(2u, id.x, start, vec2<i32>(1, 1), min(w - start.x, h - start.y), id.y);
+    }
+}
+
+// Anti-diagonals x + y = id.x: (1, −1), then (−1, 1).
+@compute @workgroup_size(SCAN_GROUP)
+fn scan_antidiagonals(@builtin(global_invocation_id) id: vec3<u32>) {
+    bind_all();
+    let w = i32(params.width);
+    let h = i32(params.height);
+    let line = i32(id.x);
+    if line < w + h - 1 {
+        let start = vec2<i32>(max(0, line - (h - 1)), min(line, h - 1));
+        scan(3u, id.x, start, vec2<i32>(1, -1), min(w - start.x, start.y + 1), id.y);
+    }
 }

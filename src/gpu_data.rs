@@ -103,7 +103,8 @@ pub struct OcclusionFillParams {
     pub height: u32,
     /// Farthest step (pixels) of the search along each direction.
     pub radius: u32,
-    pub _pad: u32,
+    /// Pixels of a line per invocation of a scan.
+    pub segment: u32,
 }
 const _: () = assert!(std::mem::size_of::<OcclusionFillParams>() == 16);
 

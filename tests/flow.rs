@@ -5,9 +5,10 @@ mod common;
 
 use closeup::eval::flow_errors;
 use closeup::flow::reference::{
-    cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_occlusion_fill, cpu_variational,
+    cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_occlusion_check, cpu_occlusion_fill,
+    cpu_variational,
 };
-use closeup::flow::{FlowParams, Normalise, TrackStatus};
+use closeup::flow::{FlowParams, Normalise, TrackStatus, OCCLUDED_BELOW};
 use closeup::{FlowField, Image, Mask};
 
 /// Texture with structure at several scales and orientations, defined everywhere so it can be
@@ -814,6 +815,10 @@ fn flows_without_and_with_fill(
 
 /// The GPU's occlusion fill of `a` → `b`'s default flows against `cpu_occlusion_fill` of the
 /// same flows without it; returns the share of the vectors the fill changed, A→B and B→A.
+///
+/// Only a pixel whose check is right at the threshold may be classified otherwise on the GPU
+/// (exp there and on the host differ in the last bits), and it changes only itself and the
+/// occluded pixels on its eight lines: every other vector must be the reference's.
 fn assert_occlusion_fill_matches_reference(
     a: &Image,
     b: &Image,
@@ -821,21 +826,51 @@ fn assert_occlusion_fill_matches_reference(
     with: &closeup::flow::FlowOutput,
 ) -> [f64; 2] {
     let (w, h) = (a.width, a.height);
-    let reference = cpu_occlusion_fill(
-        [&without.forward.vectors, &without.backward.vectors],
-        [&a.pixels, &b.pixels],
-        w,
-        h,
-        FlowParams::default().fb_threshold,
-    );
+    let flows = [&without.forward.vectors[..], &without.backward.vectors[..]];
+    let fb_threshold = FlowParams::default().fb_threshold;
+    let reference = cpu_occlusion_fill(flows, [&a.pixels, &b.pixels], w, h, fb_threshold);
+    let checks = cpu_occlusion_check(flows, w, h, fb_threshold);
     let pairs = [
-        ("A→B", &without.forward, &with.forward, &reference[0]),
-        ("B→A", &without.backward, &with.backward, &reference[1]),
+        (
+            "A→B",
+            &without.forward,
+            &with.forward,
+            &reference[0],
+            &checks[0],
+        ),
+        (
+            "B→A",
+            &without.backward,
+            &with.backward,
+            &reference[1],
+            &checks[1],
+        ),
     ];
-    pairs.map(|(label, before, after, reference)| {
-        // A pixel right at the check's threshold may fall either side (exp on the GPU and on
-        // the host): a few may differ, the rest are copies of the same vectors.
-        assert_nearly_all_match(label, &after.vectors, reference, 1e-4);
+    pairs.map(|(label, before, after, reference, check)| {
+        let at = |i: usize| ((i % w as usize) as i64, (i / w as usize) as i64);
+        let borderline: Vec<(i64, i64)> = (0..check.len())
+            .filter(|&i| (check[i] - OCCLUDED_BELOW).abs() < 1e-5)
+            .map(at)
+            .collect();
+        let on_a_borderline_line = |(x, y): (i64, i64)| {
+            borderline
+                .iter()
+                .any(|&(bx, by)| bx == x || by == y || bx - by == x - y || bx + by == x + y)
+        };
+        let unexplained = (0..reference.len())
+            .filter(|&i| {
+                let (p, q) = (after.vectors[i], reference[i]);
+                (p[0] - q[0]).abs().max((p[1] - q[1]).abs()) > 1e-4
+            })
+            .filter(|&i| !on_a_borderline_line(at(i)))
+            .count();
+        assert_eq!(
+            unexplained,
+            0,
+            "{label}: {unexplained} vectors differ from the reference away from the {} pixels \
+             at the check's threshold",
+            borderline.len()
+        );
         count_apart(&before.vectors, reference, 0.5) as f64 / reference.len() as f64
     })
 }
@@ -857,19 +892,23 @@ fn gpu_occlusion_fill_matches_reference() {
 #[test]
 fn gpu_occlusion_fill_matches_reference_where_most_pixels_are_occluded() {
     // B is A turned upside down: almost nothing matches, so most pixels fail the check and the
-    // fill's list of occluded pixels holds most of the image.
-    let scene = closeup::scene::render_scene("thin", 160, 120).unwrap();
-    let a = &scene.views[0];
-    let mut b = a.clone();
-    b.pixels.reverse();
-    let (without, with) = flows_without_and_with_fill(a, &b);
-    let occluded = with.occlusion_forward.values.iter().filter(|&&o| o).count() as f64
-        / with.occlusion_forward.values.len() as f64;
-    assert!(
-        occluded > 0.3,
-        "only {occluded} of the pixels failed the check"
-    );
-    assert_occlusion_fill_matches_reference(a, &b, &without, &with);
+    // scans meet long runs of occluded pixels, across the ends of their segments. A wide and a
+    // tall image, neither side a whole number of segments, so that every family of lines has
+    // short and long lines and partial segments.
+    for (w, h) in [(160, 120), (90, 150)] {
+        let scene = closeup::scene::render_scene("thin", w, h).unwrap();
+        let a = &scene.views[0];
+        let mut b = a.clone();
+        b.pixels.reverse();
+        let (without, with) = flows_without_and_with_fill(a, &b);
+        let occluded = with.occlusion_forward.values.iter().filter(|&&o| o).count() as f64
+            / with.occlusion_forward.values.len() as f64;
+        assert!(
+            occluded > 0.3,
+            "{w}×{h}: only {occluded} of the pixels failed the check"
+        );
+        assert_occlusion_fill_matches_reference(a, &b, &without, &with);
+    }
 }
 
 #[test]

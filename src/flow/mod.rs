@@ -303,7 +303,9 @@ pub struct FlowPasses {
     epipole_solve: wgpu::ComputePipeline,
     epipolar_project: wgpu::ComputePipeline,
     occlusion_classify: wgpu::ComputePipeline,
-    occlusion_march: wgpu::ComputePipeline,
+    occlusion_mark_spans: wgpu::ComputePipeline,
+    /// Rows, columns, diagonals and anti-diagonals, in the order they run.
+    occlusion_scans: [wgpu::ComputePipeline; 4],
     pyramid: crate::passes::pyramid::PyramidDown,
     pool: Mutex<Vec<(PoolKey, FlowResources)>>,
     host: Mutex<Option<HostIo>>,
@@ -362,7 +364,13 @@ impl PassSet for FlowPasses {
             epipole_solve: gpu.compute_pipeline("flow_epipole", "solve")?,
             epipolar_project: gpu.compute_pipeline("flow_epipolar_project", "main")?,
             occlusion_classify: gpu.compute_pipeline("flow_occlusion_fill", "classify")?,
-            occlusion_march: gpu.compute_pipeline("flow_occlusion_fill", "march")?,
+            occlusion_mark_spans: gpu.compute_pipeline("flow_occlusion_fill", "mark_spans")?,
+            occlusion_scans: [
+                gpu.compute_pipeline("flow_occlusion_fill", "scan_rows")?,
+                gpu.compute_pipeline("flow_occlusion_fill", "scan_columns")?,
+                gpu.compute_pipeline("flow_occlusion_fill", "scan_diagonals")?,
+                gpu.compute_pipeline("flow_occlusion_fill", "scan_antidiagonals")?,
+            ],
             pyramid: crate::passes::pyramid::PyramidDown::new(gpu)?,
             pool: Mutex::new(Vec::new()),
             host: Mutex::new(None),
@@ -471,14 +479,22 @@ struct OcclusionResources {
     consistency: [wgpu::Buffer; 2],
     checks: [wgpu::BindGroup; 2],
     fill_params: wgpu::Buffer,
-    /// Per direction, the occluded pixels' indices and the march's indirect dispatch arguments
-    /// with the list's length (shaders/flow_occlusion_fill.wgsl), reset from `args_reset`; the
-    /// march dispatches from a copy (`dispatch`), as a buffer it binds for storage cannot be
-    /// its indirect argument too.
+    /// Per direction, each pixel's occlusion mark and, of the occluded ones, the pixel whose
+    /// flow it holds so far (shaders/flow_occlusion_fill.wgsl).
+    occluded: [wgpu::Buffer; 2],
+    nearest: [wgpu::Buffer; 2],
+    /// Per direction, the span of the occluded pixels of each line segment, cleared before
+    /// each fill.
+    spans: [wgpu::Buffer; 2],
+    /// Per direction, the occluded pixels' indices and `mark_spans`'s indirect dispatch
+    /// arguments with the list's length, reset from `args_reset`; it dispatches from a copy
+    /// (`dispatch`), as a buffer it binds for storage cannot be its indirect argument too.
     lists: [wgpu::Buffer; 2],
     args: [wgpu::Buffer; 2],
     dispatch: [wgpu::Buffer; 2],
     args_reset: wgpu::Buffer,
+    /// The scans' workgroups, in the order of `FlowPasses::occlusion_scans`.
+    scan_groups: [(u32, u32); 4],
 }
 
 /// Where [`FlowPasses::record_into`] leaves its results: caller-owned storage buffers (usable as
@@ -856,28 +872,54 @@ impl FlowPasses {
                     ],
                 )
             });
-            let fill_params = gpu.uniform_buffer(
-                "flow occlusion fill params",
-                &occlusion_fill_params(sizes[0].0, sizes[0].1),
-            );
-            let lists = [
-                gpu.storage_buffer("flow occlusion list A→B", full * 4),
-                gpu.storage_buffer("flow occlusion list B→A", full * 4),
+            let (w, h) = sizes[0];
+            let fill = occlusion_fill_params(w, h);
+            let fill_params = gpu.uniform_buffer("flow occlusion fill params", &fill);
+            let occluded =
+                [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion marks {d}"), full * 4));
+            let nearest = [0, 1]
+                .map(|d| gpu.storage_buffer(&format!("flow occlusion nearest {d}"), full * 4));
+            // One invocation per line and segment: rows, columns and both diagonal families
+            // (w + h − 1 lines, none longer than the short side).
+            let scan = |lines: u32, length: u32| {
+                (
+                    groups(lines, OCCLUSION_SCAN_GROUP),
+                    length.div_ceil(fill.segment),
+                )
+            };
+            let scan_groups = [
+                scan(h, w),
+                scan(w, h),
+                scan(w + h - 1, w.min(h)),
+                scan(w + h - 1, w.min(h)),
             ];
-            let args = [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion march {d}"), 16));
+            // `segment_slot`'s numbering: each family's lines, as many slots a line as its
+            // longest line has segments.
+            let slots = [(h, w), (w, h), (w + h - 1, w.min(h)), (w + h - 1, w.min(h))]
+                .map(|(lines, length)| u64::from(lines * length.div_ceil(fill.segment)))
+                .iter()
+                .sum::<u64>();
+            let spans =
+                [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion spans {d}"), slots * 8));
+            let lists =
+                [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion list {d}"), full * 4));
+            let args = [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion args {d}"), 16));
             let dispatch =
                 [0, 1].map(|d| gpu.indirect_buffer(&format!("flow occlusion dispatch {d}"), 16));
-            let args_reset =
-                gpu.storage_buffer_init("flow occlusion march reset", &[0u32, 1, 1, 0]);
+            let args_reset = gpu.storage_buffer_init("flow occlusion args reset", &[0u32, 1, 1, 0]);
             OcclusionResources {
                 check_params,
                 consistency,
                 checks,
                 fill_params,
+                occluded,
+                nearest,
+                spans,
                 lists,
                 args,
                 dispatch,
                 args_reset,
+                scan_groups,
             }
         };
         let blocks = (px(sizes[0]).div_ceil(NORMALISE_BLOCK)).max(1);
@@ -1333,14 +1375,27 @@ impl FlowPasses {
                         &occ.consistency[d],
                         targets.colour[d],
                         flows[d],
+                        &occ.occluded[d],
+                        &occ.nearest[d],
+                        &occ.spans[d],
                         &occ.lists[d],
                         &occ.args[d],
                     ];
-                    [&self.occlusion_classify, &self.occlusion_march]
-                        .map(|pipeline| gpu.bind_buffers("flow occlusion fill", pipeline, &buffers))
+                    let bind =
+                        |pipeline| gpu.bind_buffers("flow occlusion fill", pipeline, &buffers);
+                    (
+                        [
+                            bind(&self.occlusion_classify),
+                            bind(&self.occlusion_mark_spans),
+                        ],
+                        self.occlusion_scans.each_ref().map(bind),
+                    )
                 })
             });
             if fills.is_some() {
+                for buffer in occ.spans.iter().chain(&occ.occluded).chain(&occ.nearest) {
+                    encoder.clear_buffer(buffer, 0, None);
+                }
                 for args in &occ.args {
                     encoder.copy_buffer_to_buffer(&occ.args_reset, 0, args, 0, 16);
                 }
@@ -1363,7 +1418,7 @@ impl FlowPasses {
             }
             if let Some(fills) = &fills {
                 pass.set_pipeline(&self.occlusion_classify);
-                for [classify, _] in fills {
+                for ([classify, _], _) in fills {
                     pass.set_bind_group(0, classify, &[]);
                     pass.dispatch_workgroups(gx, gy, 1);
                 }
@@ -1371,15 +1426,29 @@ impl FlowPasses {
                 for (args, dispatch) in occ.args.iter().zip(&occ.dispatch) {
                     encoder.copy_buffer_to_buffer(args, 0, dispatch, 0, 16);
                 }
-                let label = "flow occlusion march";
+                let label = "flow occlusion scans";
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(label),
                     timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
                 });
-                pass.set_pipeline(&self.occlusion_march);
-                for ([_, march], dispatch) in fills.iter().zip(&occ.dispatch) {
-                    pass.set_bind_group(0, march, &[]);
+                pass.set_pipeline(&self.occlusion_mark_spans);
+                for (([_, mark], _), dispatch) in fills.iter().zip(&occ.dispatch) {
+                    pass.set_bind_group(0, mark, &[]);
                     pass.dispatch_workgroups_indirect(dispatch, 0);
+                }
+                // Family by family (each dispatch sees the previous one's writes): the order of
+                // the directions is the tie rule.
+                for (f, (pipeline, &(lines, segments))) in self
+                    .occlusion_scans
+                    .iter()
+                    .zip(&occ.scan_groups)
+                    .enumerate()
+                {
+                    pass.set_pipeline(pipeline);
+                    for (_, scans) in fills {
+                        pass.set_bind_group(0, &scans[f], &[]);
+                        pass.dispatch_workgroups(lines, segments, 1);
+                    }
                 }
             }
         }
@@ -1448,14 +1517,21 @@ pub(crate) const EPIPOLAR_TENSOR_SIGMA: f32 = 1.0;
 pub(crate) const EPIPOLAR_STRIDE: u32 = 4;
 pub(crate) const EPIPOLAR_SEGMENT: u32 = 64;
 
+/// Invocations per workgroup of the occlusion fill's scans (`SCAN_GROUP` in
+/// shaders/flow_occlusion_fill.wgsl).
+const OCCLUSION_SCAN_GROUP: u32 = 64;
+
 /// The occlusion fill's parameters for a `width`×`height` flow: the search reaches 3/40 of the
-/// long side (48 px at 640×480), past the widest occluded band of a fast mover.
+/// long side (48 px at 640×480), past the widest occluded band of a fast mover. A scan's segment
+/// is 4 radii: it reads up to a radius beyond each end, so a longer one reads less twice, while
+/// a shorter one gives more invocations where the lines are few.
 pub(crate) fn occlusion_fill_params(width: u32, height: u32) -> OcclusionFillParams {
+    let radius = (width.max(height) * 3 / 40).max(4);
     OcclusionFillParams {
         width,
         height,
-        radius: (width.max(height) * 3 / 40).max(4),
-        _pad: 0,
+        radius,
+        segment: 4 * radius,
     }
 }
 

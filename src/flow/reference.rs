@@ -280,19 +280,18 @@ pub fn cpu_variational(
     flow
 }
 
-/// The occlusion fill of shaders/flow_occlusion_fill.wgsl after flow_fb_check's plain
-/// forward–backward check of both directions: `[A→B, B→A]` filled, from the final flows and the
-/// RGBA colours of A and B, with the GPU's order of directions and its tie rule.
-pub fn cpu_occlusion_fill(
+/// flow_fb_check's plain forward–backward agreement exp(−(e/`fb_threshold`)²) of each final
+/// flow with the opposite one, as the occlusion fill checks it, `[A→B, B→A]`: 1 where the match
+/// leaves the image (no occlusion there), and below [`super::OCCLUDED_BELOW`] where the pixel
+/// is occluded.
+pub fn cpu_occlusion_check(
     flows: [&[[f32; 2]]; 2],
-    colours: [&[[f32; 4]]; 2],
     w: u32,
     h: u32,
     fb_threshold: f32,
-) -> [Vec<[f32; 2]>; 2] {
-    let radius = super::occlusion_fill_params(w, h).radius as i64;
+) -> [Vec<f32>; 2] {
     let idx = |x: i64, y: i64| (y * w as i64 + x) as usize;
-    let occluded = |d: usize| -> Vec<bool> {
+    [0, 1].map(|d| {
         let (f, g) = (flows[d], flows[1 - d]);
         (0..h as i64)
             .flat_map(|y| (0..w as i64).map(move |x| (x, y)))
@@ -300,7 +299,7 @@ pub fn cpu_occlusion_fill(
                 let v = f[idx(x, y)];
                 let (qx, qy) = (x as f32 + 0.5 + v[0], y as f32 + 0.5 + v[1]);
                 if !inside_image(qx, qy, w, h) {
-                    return false;
+                    return 1.0;
                 }
                 let (sx, sy) = (qx - 0.5, qy - 0.5);
                 let (x0, y0) = (sx.floor(), sy.floor());
@@ -313,11 +312,30 @@ pub fn cpu_occlusion_fill(
                 let bottom = lerp(at(g, w, h, x0, y0 + 1), at(g, w, h, x0 + 1, y0 + 1), ax);
                 let back = lerp(top, bottom, ay);
                 let e = (v[0] + back[0]).hypot(v[1] + back[1]) / fb_threshold;
-                (-(e * e)).exp() < super::OCCLUDED_BELOW
+                (-(e * e)).exp()
             })
             .collect()
-    };
-    let masks = [occluded(0), occluded(1)];
+    })
+}
+
+/// The occlusion fill of shaders/flow_occlusion_fill.wgsl after [`cpu_occlusion_check`] of both
+/// directions: `[A→B, B→A]` filled, from the final flows and the RGBA colours of A and B, with
+/// the GPU's order of directions and its tie rule.
+pub fn cpu_occlusion_fill(
+    flows: [&[[f32; 2]]; 2],
+    colours: [&[[f32; 4]]; 2],
+    w: u32,
+    h: u32,
+    fb_threshold: f32,
+) -> [Vec<[f32; 2]>; 2] {
+    let radius = super::occlusion_fill_params(w, h).radius as i64;
+    let idx = |x: i64, y: i64| (y * w as i64 + x) as usize;
+    let masks = cpu_occlusion_check(flows, w, h, fb_threshold).map(|check| {
+        check
+            .into_iter()
+            .map(|c| c < super::OCCLUDED_BELOW)
+            .collect::<Vec<_>>()
+    });
     [0, 1].map(|d| {
         let (flow, colour, mask) = (flows[d], colours[d], &masks[d]);
         let mut out = flow.to_vec();
