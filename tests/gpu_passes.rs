@@ -111,3 +111,50 @@ fn radial_fill_matches_reference() {
         );
     }
 }
+
+#[test]
+fn radial_fill_matches_reference_across_wide_empty_areas() {
+    // Surfaces only in the middle and in a frame along the border, as a zoom out leaves them:
+    // the searches from the wide ring of holes between cross many blocks without a surface,
+    // which the GPU jumps over.
+    use closeup::views::reference::cpu_radial_fill;
+    use closeup::views::{RadialFill, ViewParams};
+    let r = common::renderer();
+    let (w, h) = (97, 71);
+    let (colour, mut aux) = fused_with_holes(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let middle = (30..70).contains(&x) && (20..50).contains(&y);
+            let frame = x < 3 || y < 3 || x >= w - 3 || y >= h - 3;
+            if !middle && !frame {
+                aux[(y * w + x) as usize] = [0.0, 0.0];
+            }
+        }
+    }
+    let holes = aux.iter().filter(|a| a[0] == 0.0).count();
+    for (centre, zoom) in [([48.3, 35.6], 0.5), ([10.2, 60.7], 0.8), ([90.5, 3.5], 0.3)] {
+        let params = RadialFill { centre, zoom }.gpu_params(w, h, &ViewParams::default());
+        let (gpu_colour, gpu_aux) = r.radial_fill(&colour, &aux, &params).unwrap();
+        let (cpu_colour, cpu_aux) = cpu_radial_fill(&colour, &aux, &params);
+        let filled = cpu_aux
+            .iter()
+            .zip(&aux)
+            .filter(|(after, before)| after != before)
+            .count();
+        assert!(
+            filled > holes / 4,
+            "zoom {zoom}: only {filled} of {holes} hole pixels filled"
+        );
+        let differ = (0..colour.len())
+            .filter(|&i| {
+                let dc = (0..4).any(|c| (gpu_colour[i][c] - cpu_colour[i][c]).abs() > 1e-5);
+                let da = (0..2).any(|c| (gpu_aux[i][c] - cpu_aux[i][c]).abs() > 1e-5);
+                dc || da
+            })
+            .count();
+        assert!(
+            differ * 200 <= holes,
+            "zoom {zoom}: {differ} pixels differ from the reference ({holes} holes)"
+        );
+    }
+}

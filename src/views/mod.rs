@@ -292,6 +292,8 @@ struct ViewResources {
     diff: Pyramid,
     /// Per pixel: t minus the fused colour's share of B, where only one image covers it.
     transfer: wgpu::Buffer,
+    /// The radial fill's blocks that show a known surface (shaders/holes_radial.wgsl).
+    radial_blocks: wgpu::Buffer,
 }
 
 /// One push-pull pyramid: per level colour (vec4) and (coverage, parallax) (vec2), and per level
@@ -301,6 +303,23 @@ struct Pyramid {
     aux: Vec<wgpu::Buffer>,
     down: Vec<wgpu::BindGroup>,
     up: Vec<wgpu::BindGroup>,
+}
+
+/// Side of the radial fill's blocks (`BLOCK` in shaders/holes_radial.wgsl).
+const RADIAL_FILL_BLOCK: u32 = 8;
+
+/// The radial fill's per-block marks of a `w`×`h` close-up: one u32 a block.
+fn radial_blocks_buffer(gpu: &Gpu, w: u32, h: u32) -> wgpu::Buffer {
+    let blocks = w.div_ceil(RADIAL_FILL_BLOCK) * h.div_ceil(RADIAL_FILL_BLOCK);
+    gpu.storage_buffer("views radial fill blocks", u64::from(blocks) * 4)
+}
+
+/// Workgroups of `mark_blocks` (8 × 8 invocations, one a block).
+fn radial_block_groups(w: u32, h: u32) -> [u32; 2] {
+    [
+        w.div_ceil(RADIAL_FILL_BLOCK).div_ceil(8),
+        h.div_ceil(RADIAL_FILL_BLOCK).div_ceil(8),
+    ]
 }
 
 /// A pooled size and its scratch.
@@ -401,6 +420,7 @@ pub struct ViewPasses {
     holes_down: wgpu::ComputePipeline,
     holes_up: wgpu::ComputePipeline,
     holes_radial: wgpu::ComputePipeline,
+    holes_radial_blocks: wgpu::ComputePipeline,
     pool: Mutex<Vec<PoolEntry>>,
     /// Timestamps of `views_from_flow`, reused from call to call.
     timer: Mutex<Timer>,
@@ -422,6 +442,7 @@ impl PassSet for ViewPasses {
             holes_down: gpu.compute_pipeline("holes_down", "main")?,
             holes_up: gpu.compute_pipeline("holes_up", "main")?,
             holes_radial: gpu.compute_pipeline("holes_radial", "main")?,
+            holes_radial_blocks: gpu.compute_pipeline("holes_radial", "mark_blocks")?,
             pool: Mutex::new(Vec::new()),
             timer: Mutex::new(Timer::new(gpu, 64)),
         })
@@ -497,6 +518,7 @@ impl ViewPasses {
             up: holes.up,
             diff,
             transfer: gpu.storage_buffer("views colour transfer", n * 4),
+            radial_blocks: radial_blocks_buffer(gpu, width, height),
         });
         if pool.len() >= POOL_SIZE {
             pool.remove(0);
@@ -883,20 +905,23 @@ impl ViewPasses {
             encoder.copy_buffer_to_buffer(&r.colour[0], 0, &r.diff.colour[0], 0, n * 16);
             encoder.copy_buffer_to_buffer(&r.aux[0], 0, &r.diff.aux[0], 0, n * 8);
             let u = gpu.uniform_buffer("holes_radial params", &fill.gpu_params(w, h, params));
-            let bind = gpu.bind_buffers(
-                "holes_radial",
-                &self.holes_radial,
-                &[
-                    &u,
-                    &r.diff.colour[0],
-                    &r.diff.aux[0],
-                    &r.colour[0],
-                    &r.aux[0],
-                ],
-            );
+            let buffers = [
+                &u,
+                &r.diff.colour[0],
+                &r.diff.aux[0],
+                &r.colour[0],
+                &r.aux[0],
+                &r.radial_blocks,
+            ];
+            let [mark, fill] = [&self.holes_radial_blocks, &self.holes_radial]
+                .map(|pipeline| gpu.bind_buffers("holes_radial", pipeline, &buffers));
             let mut pass = timed_pass(encoder, "views radial fill", timer.as_deref_mut());
+            let [bx, by] = radial_block_groups(w, h);
+            pass.set_pipeline(&self.holes_radial_blocks);
+            pass.set_bind_group(0, &mark, &[]);
+            pass.dispatch_workgroups(bx, by, 1);
             pass.set_pipeline(&self.holes_radial);
-            pass.set_bind_group(0, &bind, &[]);
+            pass.set_bind_group(0, &fill, &[]);
             pass.dispatch_workgroups(gx, gy, 1);
         }
         {
@@ -1034,10 +1059,17 @@ impl Renderer {
         let colour_out = gpu.storage_buffer_init("radial fill colour out", colour);
         let aux_out = gpu.storage_buffer_init("radial fill aux out", aux);
         let u = gpu.uniform_buffer("holes_radial params", params);
-        let bind = gpu.bind_buffers(
-            "holes_radial",
-            &vp.holes_radial,
-            &[&u, &colour_in, &aux_in, &colour_out, &aux_out],
+        let blocks = radial_blocks_buffer(gpu, w, h);
+        let buffers = [&u, &colour_in, &aux_in, &colour_out, &aux_out, &blocks];
+        let [mark, bind] = [&vp.holes_radial_blocks, &vp.holes_radial]
+            .map(|pipeline| gpu.bind_buffers("holes_radial", pipeline, &buffers));
+        let [bx, by] = radial_block_groups(w, h);
+        gpu.submit_pass(
+            "holes_radial blocks",
+            &vp.holes_radial_blocks,
+            &mark,
+            [bx, by, 1],
+            &[],
         );
         gpu.submit_pass(
             "holes_radial",
