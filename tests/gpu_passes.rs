@@ -71,29 +71,31 @@ fn fused_with_holes(w: u32, h: u32) -> (Vec<[f32; 4]>, Vec<[f32; 2]>) {
     (colour, aux)
 }
 
-#[test]
-fn radial_fill_matches_reference() {
+/// The GPU's radial fill of `colour` and `aux` (`w`×`h`) against `cpu_radial_fill`, about each
+/// (centre, zoom) of `cases`; the reference must fill more than `holes / min_filled_divisor` of
+/// the hole pixels, so that the comparison covers the fill.
+fn assert_radial_fill_matches_reference(
+    colour: &[[f32; 4]],
+    aux: &[[f32; 2]],
+    (w, h): (u32, u32),
+    cases: &[([f32; 2], f32)],
+    min_filled_divisor: usize,
+) {
     use closeup::views::reference::cpu_radial_fill;
     use closeup::views::{RadialFill, ViewParams};
     let r = common::renderer();
-    let (w, h) = (97, 71);
-    let (colour, aux) = fused_with_holes(w, h);
     let holes = aux.iter().filter(|a| a[0] == 0.0).count();
-    for (centre, zoom) in [
-        ([40.3, 33.7], 1.7),
-        ([80.6, 12.2], 2.5),
-        ([50.1, 60.4], 0.6),
-    ] {
+    for &(centre, zoom) in cases {
         let params = RadialFill { centre, zoom }.gpu_params(w, h, &ViewParams::default());
-        let (gpu_colour, gpu_aux) = r.radial_fill(&colour, &aux, &params).unwrap();
-        let (cpu_colour, cpu_aux) = cpu_radial_fill(&colour, &aux, &params);
+        let (gpu_colour, gpu_aux) = r.radial_fill(colour, aux, &params).unwrap();
+        let (cpu_colour, cpu_aux) = cpu_radial_fill(colour, aux, &params);
         let filled = cpu_aux
             .iter()
-            .zip(&aux)
+            .zip(aux)
             .filter(|(after, before)| after != before)
             .count();
         assert!(
-            filled > holes / 2,
+            filled > holes / min_filled_divisor,
             "zoom {zoom}: only {filled} of {holes} hole pixels filled"
         );
         // Positions along a line are f32 on both sides; a step that lands exactly on a pixel
@@ -113,13 +115,22 @@ fn radial_fill_matches_reference() {
 }
 
 #[test]
+fn radial_fill_matches_reference() {
+    let (w, h) = (97, 71);
+    let (colour, aux) = fused_with_holes(w, h);
+    let cases = [
+        ([40.3, 33.7], 1.7),
+        ([80.6, 12.2], 2.5),
+        ([50.1, 60.4], 0.6),
+    ];
+    assert_radial_fill_matches_reference(&colour, &aux, (w, h), &cases, 2);
+}
+
+#[test]
 fn radial_fill_matches_reference_across_wide_empty_areas() {
     // Surfaces only in the middle and in a frame along the border, as a zoom out leaves them:
     // the searches from the wide ring of holes between cross many blocks without a surface,
     // which the GPU jumps over.
-    use closeup::views::reference::cpu_radial_fill;
-    use closeup::views::{RadialFill, ViewParams};
-    let r = common::renderer();
     let (w, h) = (97, 71);
     let (colour, mut aux) = fused_with_holes(w, h);
     for y in 0..h {
@@ -131,30 +142,6 @@ fn radial_fill_matches_reference_across_wide_empty_areas() {
             }
         }
     }
-    let holes = aux.iter().filter(|a| a[0] == 0.0).count();
-    for (centre, zoom) in [([48.3, 35.6], 0.5), ([10.2, 60.7], 0.8), ([90.5, 3.5], 0.3)] {
-        let params = RadialFill { centre, zoom }.gpu_params(w, h, &ViewParams::default());
-        let (gpu_colour, gpu_aux) = r.radial_fill(&colour, &aux, &params).unwrap();
-        let (cpu_colour, cpu_aux) = cpu_radial_fill(&colour, &aux, &params);
-        let filled = cpu_aux
-            .iter()
-            .zip(&aux)
-            .filter(|(after, before)| after != before)
-            .count();
-        assert!(
-            filled > holes / 4,
-            "zoom {zoom}: only {filled} of {holes} hole pixels filled"
-        );
-        let differ = (0..colour.len())
-            .filter(|&i| {
-                let dc = (0..4).any(|c| (gpu_colour[i][c] - cpu_colour[i][c]).abs() > 1e-5);
-                let da = (0..2).any(|c| (gpu_aux[i][c] - cpu_aux[i][c]).abs() > 1e-5);
-                dc || da
-            })
-            .count();
-        assert!(
-            differ * 200 <= holes,
-            "zoom {zoom}: {differ} pixels differ from the reference ({holes} holes)"
-        );
-    }
+    let cases = [([48.3, 35.6], 0.5), ([10.2, 60.7], 0.8), ([90.5, 3.5], 0.3)];
+    assert_radial_fill_matches_reference(&colour, &aux, (w, h), &cases, 4);
 }
