@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::flow::{FlowOutput, FlowParams};
 use crate::sequence::{Interpolated, PairInterpolator};
 use crate::views::ViewParams;
-use crate::{FlowField, Image, Renderer};
+use crate::{FlowField, Image, Mask, Renderer};
 
 /// Options of the whole pipeline.
 #[derive(Clone, Debug, Default)]
@@ -334,18 +334,33 @@ pub struct CutScore {
     pub warped_error: f32,
     /// Mean |luma(A(p)) − luma(B(p))|: the difference before motion is accounted for.
     pub unwarped_error: f32,
+    /// Share of A's pixels whose flow fails the forward–backward check (the occlusion mask).
+    pub inconsistent_share: f32,
 }
 
 impl CutScore {
-    /// A cut: the frames differ a lot and motion explains little of it. Plain fast motion
-    /// leaves a large unwarped error but a small warped one; a static shot leaves both small.
+    /// A cut: the frames differ a lot and motion explains little of it, or most of A has no
+    /// consistent match in B. Plain fast motion leaves a large unwarped error but a small warped
+    /// one; a static shot leaves both small. A cut to a shot of the same palette (the same
+    /// frame mirrored or turned over: 93–98 % inconsistent at 1280×720) lets the flow find
+    /// enough similar colours to halve the error, but it finds them inconsistently both ways,
+    /// where real motion stays mostly consistent (the bundled pair 1 %, a 150 px pan of it
+    /// 25 %, the scenes 5–6 %).
     pub fn is_cut(&self) -> bool {
-        self.warped_error > 0.08 && self.warped_error > 0.6 * self.unwarped_error
+        (self.warped_error > 0.08 && self.warped_error > 0.6 * self.unwarped_error)
+            || self.inconsistent_share > 0.5
     }
 }
 
-/// Scores the pair on every `step`-th pixel of each `step`-th row.
-pub fn cut_score(a: &Image, b: &Image, forward: &FlowField, step: u32) -> CutScore {
+/// Scores the pair on every `step`-th pixel of each `step`-th row; `occlusion` is the forward
+/// flow's occlusion mask, of every pixel.
+pub fn cut_score(
+    a: &Image,
+    b: &Image,
+    forward: &FlowField,
+    occlusion: &Mask,
+    step: u32,
+) -> CutScore {
     let luma = |p: [f32; 4]| 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
     let (mut warped, mut unwarped, mut n) = (0.0f64, 0.0f64, 0u64);
     let step = step.max(1);
@@ -360,9 +375,11 @@ pub fn cut_score(a: &Image, b: &Image, forward: &FlowField, step: u32) -> CutSco
         }
     }
     let n = n.max(1) as f64;
+    let inconsistent = occlusion.values.iter().filter(|&&o| o).count();
     CutScore {
         warped_error: (warped / n) as f32,
         unwarped_error: (unwarped / n) as f32,
+        inconsistent_share: inconsistent as f32 / occlusion.values.len().max(1) as f32,
     }
 }
 
@@ -388,7 +405,14 @@ impl<'a> GpuInterpolator<'a> {
 impl PairInterpolator for GpuInterpolator<'_> {
     fn interpolate(&mut self, a: &Image, b: &Image, ts: &[f32]) -> Result<Interpolated> {
         let pair = self.renderer.prepare_pair(a, b, &self.options)?;
-        let score = cut_score(&pair.render_a, &pair.render_b, &pair.flow.forward, 4);
+        let flow = &pair.flow;
+        let score = cut_score(
+            &pair.render_a,
+            &pair.render_b,
+            &flow.forward,
+            &flow.occlusion_forward,
+            4,
+        );
         self.last_score = Some(score);
         if score.is_cut() {
             return Ok(Interpolated {

@@ -107,3 +107,46 @@ fn cubic_resampling_beats_the_splat_average_on_real_frames() {
         "cubic {cubic:.2} dB against splat {splat:.2} dB"
     );
 }
+
+#[test]
+fn a_cut_to_a_shot_of_the_same_colours_is_detected_and_motion_is_not() {
+    // The flow finds enough similar colours in the same frame mirrored or turned over to halve
+    // the photometric error, but it finds them inconsistently both ways.
+    use closeup::pipeline::GpuInterpolator;
+    use closeup::sequence::PairInterpolator;
+    let read = |name: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets/bbb")
+            .join(name);
+        closeup::io::read_image(path).unwrap().resized(320, 180)
+    };
+    let (a, next) = (read("frame_050.png"), read("frame_051.png"));
+    let transformed = |map: &dyn Fn(u32, u32) -> (u32, u32)| {
+        let mut out = a.clone();
+        for y in 0..a.height {
+            for x in 0..a.width {
+                let (sx, sy) = map(x, y);
+                out.set(x, y, a.get(sx, sy));
+            }
+        }
+        out
+    };
+    let (w, h) = (a.width, a.height);
+    let mirrored = transformed(&|x, y| (w - 1 - x, y));
+    let turned_over = transformed(&|x, y| (w - 1 - x, h - 1 - y));
+    // A pan of 15 px (60 px at the clip's 1280×720), the border replicated.
+    let panned = transformed(&|x, y| ((x + 15).min(w - 1), y));
+    let r = common::renderer();
+    let mut interpolator = GpuInterpolator::new(r, PipelineOptions::for_video());
+    for (name, b, cut) in [
+        ("the next frame", &next, false),
+        ("a pan", &panned, false),
+        ("the frame mirrored", &mirrored, true),
+        ("the frame turned over", &turned_over, true),
+    ] {
+        let out = interpolator.interpolate(&a, b, &[0.5]).unwrap();
+        let score = interpolator.last_score.unwrap();
+        assert_eq!(out.cut, cut, "{name}: {score:?}");
+        assert_eq!(out.frames.len(), if cut { 0 } else { 1 }, "{name}");
+    }
+}
