@@ -334,7 +334,8 @@ pub struct CutScore {
     pub warped_error: f32,
     /// Mean |luma(A(p)) − luma(B(p))|: the difference before motion is accounted for.
     pub unwarped_error: f32,
-    /// Share of A's pixels whose flow fails the forward–backward check (the occlusion mask).
+    /// Share of A's pixels in the forward flow's occlusion mask: the forward–backward check
+    /// failed, or the match leaves the image.
     pub inconsistent_share: f32,
 }
 
