@@ -40,12 +40,7 @@ fn gpu_pyramid_is_golden() {
 }
 
 fn bbb_pair(width: u32, height: u32) -> (Image, Image) {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bbb");
-    let read = |n: &str| {
-        closeup::io::read_image(dir.join(n))
-            .unwrap()
-            .resized(width, height)
-    };
+    let read = |n: &str| common::bundled_frame(n).resized(width, height);
     (read("frame_050.png"), read("frame_052.png"))
 }
 

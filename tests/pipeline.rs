@@ -76,10 +76,7 @@ fn interpolates_many_views_of_frames_beyond_two_megapixels() {
 fn cubic_resampling_beats_the_splat_average_on_real_frames() {
     use closeup::views::Resampling;
     let read = |name: &str| {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/bbb")
-            .join(name);
-        let full = closeup::io::read_image(path).unwrap();
+        let full = common::bundled_frame(name);
         let (w, h) = (640, 360);
         let mut crop = closeup::Image::filled(w, h, [0.0; 4]);
         for y in 0..h {
@@ -114,12 +111,7 @@ fn a_cut_to_a_shot_of_the_same_colours_is_detected_and_motion_is_not() {
     // the photometric error, but it finds them inconsistently both ways.
     use closeup::pipeline::GpuInterpolator;
     use closeup::sequence::PairInterpolator;
-    let read = |name: &str| {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("assets/bbb")
-            .join(name);
-        closeup::io::read_image(path).unwrap().resized(320, 180)
-    };
+    let read = |name: &str| common::bundled_frame(name).resized(320, 180);
     let (a, next) = (read("frame_050.png"), read("frame_051.png"));
     let transformed = |map: &dyn Fn(u32, u32) -> (u32, u32)| {
         let mut out = a.clone();

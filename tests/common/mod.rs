@@ -19,6 +19,14 @@ pub fn closeup_cli(args: &[&str]) -> std::process::Output {
     cmd.output().expect("run closeup")
 }
 
+/// A bundled Big Buck Bunny frame (assets/bbb, 1280×720), e.g. `"frame_050.png"`.
+pub fn bundled_frame(name: &str) -> closeup::Image {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/bbb")
+        .join(name);
+    closeup::io::read_image(path).unwrap()
+}
+
 pub fn renderer() -> &'static Renderer {
     static RENDERER: OnceLock<Renderer> = OnceLock::new();
     RENDERER.get_or_init(|| {
