@@ -127,9 +127,14 @@ pub struct EpipolarParams {
     pub min_alignment: f32,
     pub max_move: f32,
     pub min_moving_share: f32,
-    pub _pad: [u32; 2],
+    pub search_sigma: f32,
+    pub search_support: f32,
+    pub search_range: f32,
+    pub search_range_max: f32,
+    pub search_gain: f32,
+    pub _pad: u32,
 }
-const _: () = assert!(std::mem::size_of::<EpipolarParams>() == 64);
+const _: () = assert!(std::mem::size_of::<EpipolarParams>() == 80);
 
 /// Keep in sync with `ColourParams` in shaders/colour_histogram.wgsl.
 #[repr(C)]

@@ -5,8 +5,8 @@ mod common;
 
 use closeup::eval::flow_errors;
 use closeup::flow::reference::{
-    cpu_epipolar, cpu_flat_prior, cpu_lk_level, cpu_occlusion_check, cpu_occlusion_fill,
-    cpu_variational,
+    cpu_epipolar, cpu_epipolar_search, cpu_flat_prior, cpu_lk_level, cpu_occlusion_check,
+    cpu_occlusion_fill, cpu_variational,
 };
 use closeup::flow::{FlowParams, Normalise, TrackStatus, OCCLUDED_BELOW};
 use closeup::{FlowField, Image, Mask};
@@ -638,10 +638,12 @@ fn gpu_epipolar_correction_matches_reference() {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
-    // The occlusion fill runs after the correction: off, so that the correction alone is compared.
+    // The occlusion fill runs after the correction, and the search after the projection: off,
+    // so that the projection alone is compared.
     let params = |epipolar| FlowParams {
         normalise: Normalise::Off,
         epipolar,
+        epipolar_search: false,
         occlusion_fill: false,
         ..FlowParams::default()
     };
@@ -670,6 +672,55 @@ fn gpu_epipolar_correction_matches_reference() {
     }
 }
 
+#[test]
+fn gpu_epipolar_search_matches_reference() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("thin", 320, 240).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let params = |epipolar, epipolar_search| FlowParams {
+        normalise: Normalise::Off,
+        epipolar,
+        epipolar_search,
+        occlusion_fill: false,
+        ..FlowParams::default()
+    };
+    let unprojected = r.flow(a, b, &params(false, false)).unwrap();
+    let projected = r.flow(a, b, &params(true, false)).unwrap();
+    let searched = r.flow(a, b, &params(true, true)).unwrap();
+    let (w, h) = (a.width, a.height);
+    let (luma_a, luma_b) = (a.luma(), b.luma());
+    for (label, template, target, before, projected, after) in [
+        (
+            "A→B",
+            &luma_a,
+            &luma_b,
+            &unprojected.forward,
+            &projected.forward,
+            &searched.forward,
+        ),
+        (
+            "B→A",
+            &luma_b,
+            &luma_a,
+            &unprojected.backward,
+            &projected.backward,
+            &searched.backward,
+        ),
+    ] {
+        let epipole = cpu_epipolar(template, w, h, &before.vectors)
+            .1
+            .expect("the scene moves");
+        let reference = cpu_epipolar_search(template, target, w, h, &projected.vectors, &epipole);
+        // A candidate whose cost ties another's to rounding may win on either side.
+        assert_nearly_all_match(label, &after.vectors, &reference, 1e-3);
+        let moved = count_apart(&projected.vectors, &reference, 0.4);
+        assert!(
+            moved as f64 >= 0.002 * reference.len() as f64,
+            "{label}: the search moved only {moved} vectors"
+        );
+    }
+}
+
 /// How many vectors of `a` and `b` differ by more than `by` px in either component.
 fn count_apart(a: &[[f32; 2]], b: &[[f32; 2]], by: f32) -> usize {
     a.iter()
@@ -693,16 +744,17 @@ fn assert_nearly_all_match(label: &str, gpu: &[[f32; 2]], reference: &[[f32; 2]]
 }
 
 /// The default flow of `a` → `b` (LK stopping at the first level of at most `max_work_pixels`),
-/// with or without the epipolar correction.
+/// with or without the epipolar correction and its search.
 fn flow_with_epipolar(
     r: &closeup::Renderer,
     a: &Image,
     b: &Image,
-    epipolar: bool,
+    (epipolar, epipolar_search): (bool, bool),
     max_work_pixels: u32,
 ) -> closeup::flow::FlowOutput {
     let params = FlowParams {
         epipolar,
+        epipolar_search,
         max_work_pixels,
         ..FlowParams::default()
     };
@@ -710,11 +762,24 @@ fn flow_with_epipolar(
 }
 
 /// On `thin` at `w`×`h`, with LK stopping at the first level of at most `max_work_pixels`: the
-/// epipolar correction must take the AEPE of the wires and poles (more than `min_near` pixels
-/// visible in both views (geometrically: the scene's occlusion mask also marks the mixed pixels
-/// of 1 px wires) moving more than 2 px beyond the background, the median motion) below 0.8
-/// times what it is without, and lower the AEPE of all visible pixels.
-fn assert_epipolar_correction_helps_on_thin(w: u32, h: u32, max_work_pixels: u32, min_near: usize) {
+/// epipolar correction set to `comparison.after` (projection, search) must take the AEPE of the
+/// wires and poles (more than `min_near` pixels visible in both views (geometrically: the
+/// scene's occlusion mask also marks the mixed pixels of 1 px wires) moving more than 2 px
+/// beyond the background, the median motion) below `comparison.factor` times what it is with
+/// `comparison.before`, and lower the AEPE of all visible pixels.
+struct EpipolarComparison {
+    before: (bool, bool),
+    after: (bool, bool),
+    factor: f64,
+}
+
+fn assert_epipolar_correction_helps_on_thin(
+    w: u32,
+    h: u32,
+    max_work_pixels: u32,
+    min_near: usize,
+    comparison: EpipolarComparison,
+) {
     let r = common::renderer();
     let scene = closeup::scene::render_scene("thin", w, h).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
@@ -728,8 +793,8 @@ fn assert_epipolar_correction_helps_on_thin(w: u32, h: u32, max_work_pixels: u32
         .zip(&scene.geometric_occ_01.values)
         .map(|(v, &occluded)| !occluded && v[0].hypot(v[1]) > background + 2.0)
         .collect();
-    let errors = |epipolar| {
-        let out = flow_with_epipolar(r, a, b, epipolar, max_work_pixels);
+    let errors = |setting| {
+        let out = flow_with_epipolar(r, a, b, setting, max_work_pixels);
         let (mut sum, mut count) = (0.0f64, 0usize);
         for ((e, t), &n) in out.forward.vectors.iter().zip(&truth.vectors).zip(&near) {
             if n {
@@ -740,15 +805,16 @@ fn assert_epipolar_correction_helps_on_thin(w: u32, h: u32, max_work_pixels: u32
         let all = flow_errors(&out.forward, truth, Some(&scene.geometric_occ_01)).aepe;
         (sum / count.max(1) as f64, all, count)
     };
-    let (near_off, all_off, count) = errors(false);
-    let (near_on, all_on, _) = errors(true);
+    let (near_off, all_off, count) = errors(comparison.before);
+    let (near_on, all_on, _) = errors(comparison.after);
     eprintln!(
-        "thin {w}x{h}, LK up to {max_work_pixels} px: AEPE of {count} near pixels \
-         {near_off:.3} -> {near_on:.3} px, of all visible {all_off:.4} -> {all_on:.4} px"
+        "thin {w}x{h}, LK up to {max_work_pixels} px, {:?} -> {:?}: AEPE of {count} near pixels \
+         {near_off:.3} -> {near_on:.3} px, of all visible {all_off:.4} -> {all_on:.4} px",
+        comparison.before, comparison.after
     );
     assert!(count > min_near, "only {count} near pixels");
     assert!(
-        near_on < 0.8 * near_off,
+        near_on < comparison.factor * near_off,
         "near structures: {near_off} -> {near_on} px"
     );
     assert!(
@@ -759,7 +825,34 @@ fn assert_epipolar_correction_helps_on_thin(w: u32, h: u32, max_work_pixels: u32
 
 #[test]
 fn epipolar_correction_recovers_the_motion_along_thin_structures() {
-    assert_epipolar_correction_helps_on_thin(320, 240, FlowParams::default().max_work_pixels, 500);
+    assert_epipolar_correction_helps_on_thin(
+        320,
+        240,
+        FlowParams::default().max_work_pixels,
+        500,
+        EpipolarComparison {
+            before: (false, false),
+            after: (true, true),
+            factor: 0.8,
+        },
+    );
+}
+
+/// The search after the projection: a wire nearly parallel to the baseline, whose background
+/// motion the projection keeps, finds its own along its epipolar line.
+#[test]
+fn epipolar_search_recovers_the_motion_of_wires_along_the_baseline() {
+    assert_epipolar_correction_helps_on_thin(
+        640,
+        480,
+        FlowParams::default().max_work_pixels,
+        2000,
+        EpipolarComparison {
+            before: (true, false),
+            after: (true, true),
+            factor: 0.8,
+        },
+    );
 }
 
 /// With LK at half resolution the correction gets an upsampled flow, its noise twice as many
@@ -768,7 +861,17 @@ fn epipolar_correction_recovers_the_motion_along_thin_structures() {
 /// thresholds too, 2.657 -> 0.953 px; the real pair that shut it is in `epipolar_params`' doc.)
 #[test]
 fn epipolar_correction_runs_on_a_flow_solved_at_half_resolution() {
-    assert_epipolar_correction_helps_on_thin(640, 480, 100_000, 2000);
+    assert_epipolar_correction_helps_on_thin(
+        640,
+        480,
+        100_000,
+        2000,
+        EpipolarComparison {
+            before: (false, false),
+            after: (true, true),
+            factor: 0.8,
+        },
+    );
 }
 
 #[test]
@@ -778,8 +881,14 @@ fn epipolar_correction_leaves_independent_motion_alone() {
     let scene = closeup::scene::render_scene("moving", 320, 240).unwrap();
     let (a, b) = (&scene.views[0], &scene.views[4]);
     let (off, on) = (
-        flow_with_epipolar(r, a, b, false, FlowParams::default().max_work_pixels),
-        flow_with_epipolar(r, a, b, true, FlowParams::default().max_work_pixels),
+        flow_with_epipolar(
+            r,
+            a,
+            b,
+            (false, false),
+            FlowParams::default().max_work_pixels,
+        ),
+        flow_with_epipolar(r, a, b, (true, true), FlowParams::default().max_work_pixels),
     );
     assert_eq!(off.forward.vectors, on.forward.vectors);
     assert_eq!(off.backward.vectors, on.backward.vectors);

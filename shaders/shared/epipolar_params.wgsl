@@ -1,6 +1,7 @@
 // Parameters of the epipolar aperture correction (pulled in with `#import epipolar_params`):
 // shaders/flow_epipole.wgsl estimates where the flow field's lines meet, and
-// shaders/flow_epipolar_project.wgsl moves aperture-limited vectors onto their epipolar line.
+// shaders/flow_epipolar_project.wgsl moves aperture-limited vectors onto their epipolar line,
+// shaders/flow_epipolar_search.wgsl searches thin structures' motion along it.
 // Keep in sync with `EpipolarParams` in src/gpu_data.rs and with flow::reference::cpu_epipolar.
 struct EpipolarParams {
     width: u32,
@@ -32,8 +33,17 @@ struct EpipolarParams {
     // The estimate needs at least this share of the samples to move by `min_flow` or more: a
     // pair with little motion has little to correct and too few directions to test rigidity.
     min_moving_share: f32,
+    // The search of shaders/flow_epipolar_search.wgsl: luma sigma of its patch weights,
+    search_sigma: f32,
+    // the patch's largest mean weight at which a pixel counts as a thin structure,
+    search_support: f32,
+    // and its range along the epipolar line: this share of the vector's length, at most
+    // `search_range_max` px.
+    search_range: f32,
+    search_range_max: f32,
+    // A candidate replaces the vector only where it costs less than this share of its cost.
+    search_gain: f32,
     _pad0: u32,
-    _pad1: u32,
 }
 
 const EPI_SEGMENT: u32 = 64u;

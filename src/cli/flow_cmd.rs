@@ -88,9 +88,10 @@ pub struct FlowParamArgs {
     /// smoothing carried in from their edges (`off`).
     #[arg(long, value_enum, default_value_t = FlatPriorArg::Farthest)]
     pub flow_flat_prior: FlatPriorArg,
-    /// Aperture correction of rigid pairs: vectors on edges and thin lines move along their
-    /// structure onto the epipolar line where the flow field is that of a rigid scene (`rigid`),
-    /// or keep the motion along the structure that the smoothing gave them (`off`).
+    /// Aperture correction of rigid pairs: where the flow field is that of a rigid scene,
+    /// vectors on edges and thin lines move along their structure onto the epipolar line and
+    /// thin structures search their own motion along it (`rigid`), or only move onto the line
+    /// (`project`), or keep the motion along the structure that the smoothing gave them (`off`).
     #[arg(long, value_enum, default_value_t = EpipolarArg::Rigid)]
     pub flow_epipolar: EpipolarArg,
     /// Pixels occluded in the other view (forward–backward check failed, match inside the
@@ -109,6 +110,7 @@ pub enum OcclusionFillArg {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum EpipolarArg {
     Rigid,
+    Project,
     Off,
 }
 
@@ -158,7 +160,8 @@ impl FlowParamArgs {
             variational_gamma: self.flow_variational_gamma,
             texture_threshold: self.flow_texture_threshold,
             flat_prior: self.flow_flat_prior == FlatPriorArg::Farthest,
-            epipolar: self.flow_epipolar == EpipolarArg::Rigid,
+            epipolar: self.flow_epipolar != EpipolarArg::Off,
+            epipolar_search: self.flow_epipolar == EpipolarArg::Rigid,
             occlusion_fill: self.flow_occlusion_fill == OcclusionFillArg::Colour,
             ..FlowParams::default()
         }

@@ -155,6 +155,17 @@ pub struct FlowParams {
     /// Pairs with independent motion or little of it (`moving` at 640×480, the Big Buck Bunny
     /// clip) fail the test and keep their flow.
     pub epipolar: bool,
+    /// With [`FlowParams::epipolar`], after the projection: each pixel that is the minority of
+    /// its 5 × 5 patch (a thin structure, the thin side of an edge) searches its epipolar line,
+    /// within half its vector's length (at most 16 px), for the vector whose match of its
+    /// patch, weighted by luma similarity to the pixel, costs least (shaders/
+    /// flow_epipolar_search.wgsl). A wire nearly parallel to the baseline keeps the
+    /// background's motion through the LK and the projection alike; this finds its own. At
+    /// 640×480: `thin` wires' and poles' AEPE 1.07 → 0.46 px, views 36.93 → 37.41 dB,
+    /// close-ups 25.07 → 27.22; `layers` and `exposure` +0.05 / +0.10 dB close-ups; the others
+    /// (not rigid, or no thin structures) unchanged. Its dispatch is indirect, empty where the
+    /// pair is not rigid; on a rigid pair at 1280×720 it costs about 1.2 s a frame on lavapipe.
+    pub epipolar_search: bool,
     /// Occlusion fill, the last step: a pixel whose final flows fail the forward–backward check
     /// while its match stays inside the image (occluded in the other view) takes the flow of
     /// the nearest non-occluded pixel, along one of eight directions within 3/40 of the long
@@ -194,6 +205,7 @@ impl Default for FlowParams {
             normalise: Normalise::MeanStd,
             flat_prior: true,
             epipolar: true,
+            epipolar_search: true,
             occlusion_fill: true,
         }
     }
@@ -302,6 +314,8 @@ pub struct FlowPasses {
     epipole_accumulate: wgpu::ComputePipeline,
     epipole_solve: wgpu::ComputePipeline,
     epipolar_project: wgpu::ComputePipeline,
+    epipolar_search: wgpu::ComputePipeline,
+    epipolar_search_arguments: wgpu::ComputePipeline,
     occlusion_classify: wgpu::ComputePipeline,
     occlusion_mark_spans: wgpu::ComputePipeline,
     /// Rows, columns, diagonals and anti-diagonals, in the order they run.
@@ -363,6 +377,8 @@ impl PassSet for FlowPasses {
             epipole_accumulate: gpu.compute_pipeline("flow_epipole", "accumulate")?,
             epipole_solve: gpu.compute_pipeline("flow_epipole", "solve")?,
             epipolar_project: gpu.compute_pipeline("flow_epipolar_project", "main")?,
+            epipolar_search: gpu.compute_pipeline("flow_epipolar_search", "main")?,
+            epipolar_search_arguments: gpu.compute_pipeline("flow_epipolar_search", "arguments")?,
             occlusion_classify: gpu.compute_pipeline("flow_occlusion_fill", "classify")?,
             occlusion_mark_spans: gpu.compute_pipeline("flow_occlusion_fill", "mark_spans")?,
             occlusion_scans: [
@@ -404,9 +420,12 @@ struct Direction {
     /// The flat-area prior on the full-resolution flow: cells, row and column sweeps, apply.
     /// (Bound once the direction exists, as it reads the direction's own output.)
     flat: Option<[wgpu::BindGroup; 4]>,
-    /// The epipolar aperture correction of the full-resolution flow: reset, accumulate, solve
-    /// and project.
-    epipolar: Option<[wgpu::BindGroup; 4]>,
+    /// The epipolar aperture correction of the full-resolution flow: reset, accumulate, solve,
+    /// project, the search's arguments and the search.
+    epipolar: Option<[wgpu::BindGroup; 6]>,
+    /// The search's workgroup counts as `arguments` writes them and the copy it dispatches
+    /// from (a buffer bound for storage cannot be the indirect argument too).
+    epipolar_search_dispatch: Option<[wgpu::Buffer; 2]>,
 }
 
 struct FullRes {
@@ -767,6 +786,7 @@ impl FlowPasses {
                 full,
                 flat: None,
                 epipolar: None,
+                epipolar_search_dispatch: None,
             }
         };
         let mut dirs = [make_dir(0), make_dir(1)];
@@ -810,10 +830,14 @@ impl FlowPasses {
             );
             let flow = output_buffers(dir).0;
             let luma = &pyramids[d].levels[0].buffer;
+            let other_luma = &pyramids[1 - d].levels[0].buffer;
             let bind = |label: &str, pipeline, bufs: &[&wgpu::Buffer]| {
                 gpu.bind_buffers(&format!("flow {name} epipolar {label}"), pipeline, bufs)
             };
             let sums = [&state, &epipolar_uniform, &partials, flow];
+            let search_args = gpu.storage_buffer(&format!("flow {name} epipolar search args"), 16);
+            let search_dispatch =
+                gpu.indirect_buffer(&format!("flow {name} epipolar search dispatch"), 16);
             dir.epipolar = Some([
                 bind("reset", &self.epipole_reset, &[&state]),
                 bind("accumulate", &self.epipole_accumulate, &sums),
@@ -827,7 +851,18 @@ impl FlowPasses {
                     &self.epipolar_project,
                     &[&epipolar_uniform, luma, &state, flow],
                 ),
+                bind(
+                    "search arguments",
+                    &self.epipolar_search_arguments,
+                    &[&epipolar_uniform, &state, &search_args],
+                ),
+                bind(
+                    "search",
+                    &self.epipolar_search,
+                    &[&epipolar_uniform, luma, other_luma, &state, flow],
+                ),
             ]);
+            dir.epipolar_search_dispatch = Some([search_args, search_dispatch]);
         }
         for &l in &order {
             for d in 0..2 {
@@ -1193,7 +1228,7 @@ impl FlowPasses {
             let full = sizes[0];
             let mut pass = pass!("flow epipolar");
             for dir in dirs.iter() {
-                let [reset, accumulate, solve, project] =
+                let [reset, accumulate, solve, project, arguments, _] =
                     dir.epipolar.as_ref().expect("bound at allocation");
                 dispatch(&mut pass, &self.epipole_reset, reset, (1, 1));
                 for _ in 0..EPIPOLAR_ROUNDS {
@@ -1206,6 +1241,35 @@ impl FlowPasses {
                     dispatch(&mut pass, &self.epipole_solve, solve, (1, 1));
                 }
                 dispatch(&mut pass, &self.epipolar_project, project, px(full));
+                if params.epipolar_search {
+                    dispatch(
+                        &mut pass,
+                        &self.epipolar_search_arguments,
+                        arguments,
+                        (1, 1),
+                    );
+                }
+            }
+            drop(pass);
+            if params.epipolar_search {
+                for dir in dirs.iter() {
+                    let [args, indirect] = dir
+                        .epipolar_search_dispatch
+                        .as_ref()
+                        .expect("allocated with the bind groups");
+                    encoder.copy_buffer_to_buffer(args, 0, indirect, 0, 16);
+                }
+                let mut pass = pass!("flow epipolar search");
+                pass.set_pipeline(&self.epipolar_search);
+                for dir in dirs.iter() {
+                    let search = &dir.epipolar.as_ref().expect("bound at allocation")[5];
+                    let [_, indirect] = dir
+                        .epipolar_search_dispatch
+                        .as_ref()
+                        .expect("allocated with the bind groups");
+                    pass.set_bind_group(0, search, &[]);
+                    pass.dispatch_workgroups_indirect(indirect, 0);
+                }
             }
         }
     }
@@ -1535,6 +1599,24 @@ pub(crate) fn occlusion_fill_params(width: u32, height: u32) -> OcclusionFillPar
     }
 }
 
+/// Luma sigma (normalised luma, std 0.15) of the search's patch weights.
+pub(crate) const EPIPOLAR_SEARCH_SIGMA: f32 = 0.1;
+/// A pixel searches when its patch's mean weight is below this: it is the minority of its
+/// patch.
+pub(crate) const EPIPOLAR_SEARCH_SUPPORT: f32 = 0.5;
+/// Search range along the epipolar line: this share of the vector's length,
+pub(crate) const EPIPOLAR_SEARCH_RANGE: f32 = 0.5;
+/// and at most this (px).
+pub(crate) const EPIPOLAR_SEARCH_RANGE_MAX: f32 = 16.0;
+/// The search keeps its best candidate only where it costs less than this share of the
+/// pixel's own vector: clearly better, not a sub-pixel wobble of a vector already right
+/// (`thin` close-ups at 0.7: 25.3 dB, at 0.5: 26.8).
+pub(crate) const EPIPOLAR_SEARCH_GAIN: f32 = 0.5;
+/// Half-width of the search's square patch and the most whole-pixel steps either side (keep in
+/// sync with SEARCH_RADIUS and MAX_STEPS there).
+pub(crate) const EPIPOLAR_SEARCH_RADIUS: i64 = 2;
+pub(crate) const EPIPOLAR_SEARCH_MAX_STEPS: i32 = 32;
+
 /// The epipolar correction's parameters for a `width`×`height` flow (partial-sum grid and the
 /// thresholds documented in shaders/shared/epipolar_params.wgsl) whose LK ran at a level
 /// `work_scale` times coarser (1 at full resolution, 2 at half). The estimate's distances to
@@ -1561,7 +1643,12 @@ pub(crate) fn epipolar_params(width: u32, height: u32, work_scale: f32) -> Epipo
         min_alignment: 0.003,
         max_move: 8.0,
         min_moving_share: 0.1,
-        _pad: [0; 2],
+        search_sigma: EPIPOLAR_SEARCH_SIGMA,
+        search_support: EPIPOLAR_SEARCH_SUPPORT,
+        search_range: EPIPOLAR_SEARCH_RANGE,
+        search_range_max: EPIPOLAR_SEARCH_RANGE_MAX,
+        search_gain: EPIPOLAR_SEARCH_GAIN,
+        _pad: 0,
     }
 }
 

@@ -455,6 +455,117 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
     out
 }
 
+/// The thin-structure search of flow_epipolar_search on a full-resolution `flow` (after
+/// `cpu_epipolar`'s projection), with the lumas of its source and of the other view as the flow
+/// saw them and the epipole `cpu_epipolar` estimated: the same patch, weights, candidates, order
+/// and acceptance, in f32 like the GPU.
+pub fn cpu_epipolar_search(
+    template: &[f32],
+    target: &[f32],
+    w: u32,
+    h: u32,
+    flow: &[[f32; 2]],
+    epipole: &Epipole,
+) -> Vec<[f32; 2]> {
+    let p = super::epipolar_params(w, h, 1.0);
+    let mut out = flow.to_vec();
+    if epipole.consistent < p.min_consistent as f64 {
+        return out;
+    }
+    let e = epipole.point.map(|c| c as f32);
+    let r = super::EPIPOLAR_SEARCH_RADIUS;
+    let taps = ((2 * r + 1) * (2 * r + 1)) as f32;
+    let inv = 1.0 / (2.0 * p.search_sigma * p.search_sigma);
+    let scale = 1.0 / w.max(h) as f32;
+    let mix = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
+    let sample = |sx: f32, sy: f32| {
+        let fx = (sx - 0.5).clamp(-1.0, w as f32);
+        let fy = (sy - 0.5).clamp(-1.0, h as f32);
+        let (x0, y0) = (fx.floor(), fy.floor());
+        let (ax, ay) = (fx - x0, fy - y0);
+        let (x, y) = (x0 as i64, y0 as i64);
+        let top = mix(at(target, w, h, x, y), at(target, w, h, x + 1, y), ax);
+        let bottom = mix(
+            at(target, w, h, x, y + 1),
+            at(target, w, h, x + 1, y + 1),
+            ax,
+        );
+        mix(top, bottom, ay)
+    };
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            let i = (y * w as i64 + x) as usize;
+            let centre = template[i];
+            let mut patch = Vec::with_capacity(taps as usize);
+            let mut support = 0.0f32;
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let v = at(template, w, h, x + dx, y + dy);
+                    let wt = (-(v - centre) * (v - centre) * inv).exp();
+                    patch.push((dx, dy, v, wt));
+                    support += wt;
+                }
+            }
+            if support >= p.search_support * taps {
+                continue;
+            }
+            let (px, py) = (x as f32 + 0.5, y as f32 + 0.5);
+            let (nx, ny) = ((px - 0.5 * w as f32) * scale, (py - 0.5 * h as f32) * scale);
+            let (ddx, ddy) = (nx * e[2] - e[0], ny * e[2] - e[1]);
+            let len = (ddx * ddx + ddy * ddy).sqrt();
+            if len <= 1e-20 {
+                continue;
+            }
+            let d = [ddx / len, ddy / len];
+            let f0 = flow[i];
+            let cost = |f: [f32; 2]| {
+                patch.iter().fold(0.0f32, |acc, &(dx, dy, v, wt)| {
+                    let s = sample(px + f[0] + dx as f32, py + f[1] + dy as f32);
+                    acc + wt * (s - v).abs()
+                })
+            };
+            let candidate = |step: f32| {
+                let f = [f0[0] + step * d[0], f0[1] + step * d[1]];
+                if inside_image(px + f[0], py + f[1], w, h) {
+                    cost(f)
+                } else {
+                    f32::MAX
+                }
+            };
+            let length = (f0[0] * f0[0] + f0[1] * f0[1]).sqrt();
+            let steps = (((p.search_range * length).min(p.search_range_max)).ceil() as i32)
+                .min(super::EPIPOLAR_SEARCH_MAX_STEPS);
+            let own = cost(f0);
+            let (mut best_cost, mut best_step) = (own, 0.0f32);
+            for s in -steps..=steps {
+                if s == 0 {
+                    continue;
+                }
+                let c = candidate(s as f32);
+                if c < best_cost {
+                    (best_cost, best_step) = (c, s as f32);
+                }
+            }
+            let clearly_better =
+                best_cost.partial_cmp(&(p.search_gain * own)) == Some(std::cmp::Ordering::Less);
+            if best_step == 0.0 || !clearly_better {
+                continue;
+            }
+            for half in [0.5f32, 0.25] {
+                let around = best_step;
+                for step in [around - half, around + half] {
+                    let c = candidate(step);
+                    if c < best_cost {
+                        (best_cost, best_step) = (c, step);
+                    }
+                }
+            }
+            out[i] = [f0[0] + best_step * d[0], f0[1] + best_step * d[1]];
+        }
+    }
+    out
+}
+
 /// Epipole of a rigid pair's flow as `cpu_epipolar` estimated it: the homogeneous point
 /// (normalised frame of shaders/shared/epipolar_params.wgsl, unit length, sign arbitrary) and
 /// the share of the samples (every fourth pixel along both axes, of any length) within

@@ -52,6 +52,10 @@ pub const PASSES: &[(&str, &str)] = &[
         include_str!("../../shaders/flow_epipolar_project.wgsl"),
     ),
     (
+        "flow_epipolar_search",
+        include_str!("../../shaders/flow_epipolar_search.wgsl"),
+    ),
+    (
         "flow_occlusion_fill",
         include_str!("../../shaders/flow_occlusion_fill.wgsl"),
     ),
