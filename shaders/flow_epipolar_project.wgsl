@@ -62,7 +62,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= params.width || id.y >= params.height {
         return;
     }
-    if state[3] <= 0.0 || state[4] < params.min_consistent {
+    if !epi_rigid(state[3], state[4]) {
         return;
     }
     let i = id.y * params.width + id.x;

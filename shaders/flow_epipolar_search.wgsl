@@ -4,15 +4,16 @@
 // smoothing give it the background's motion; where it runs nearly parallel to the baseline the
 // projection cannot help either, since the background's motion already lies on the wire's
 // epipolar line (`thin` at 640×480: the AEPE of its wires' and poles' visible pixels 1.07 px
-// after the projection, 0.46 after this search). So each pixel whose 5 × 5 patch is mostly of another luma (it
-// is the minority of its neighbourhood: a thin structure, or the thin side of an edge) tries
-// the vectors along its epipolar line within `search_range` times its own length (at most
-// `search_range_max` px) of its vector, every pixel, then half and a quarter pixel either side
-// of the best, scored by the patch's sum of absolute differences weighted by luma similarity to
-// the centre (the background's pixels of the patch, which move otherwise, count little). The
-// best replaces the vector only if the whole-pixel search moved it and it costs less than
-// `search_gain` times the vector's own cost.
-// A pixel that has no true match (occluded in the other view) may pick a wrong one: the
+// after the projection, 0.46 after this search).
+//
+// So each pixel whose 5 × 5 patch is mostly of another luma (the minority of its neighbourhood:
+// a thin structure, or the thin side of an edge) tries the vectors along its epipolar line
+// within `search_range` times its own length (at most `search_range_max` px) of its vector,
+// every pixel, then half and a quarter pixel either side of the best. The score is the patch's
+// sum of absolute differences weighted by luma similarity to the centre (the background's
+// pixels of the patch, which move otherwise, count little). The best replaces the vector only
+// if the whole-pixel search moved it and it costs less than `search_gain` times the vector's own
+// cost. A pixel that has no true match (occluded in the other view) may pick a wrong one: the
 // forward–backward check that follows marks it, and the occlusion fill replaces it.
 #import common
 #import epipolar_params
@@ -58,7 +59,7 @@ fn sample_target(s: vec2<f32>) -> f32 {
 // whole image, a pair the correction skips paid 270 ms a frame at 1280×720 for nothing.
 @compute @workgroup_size(1)
 fn arguments() {
-    let rigid = arguments_state[3] > 0.0 && arguments_state[4] >= params.min_consistent;
+    let rigid = epi_rigid(arguments_state[3], arguments_state[4]);
     dispatch_args[0] = select(0u, (params.width + 7u) / 8u, rigid);
     dispatch_args[1] = select(0u, (params.height + 7u) / 8u, rigid);
     dispatch_args[2] = select(0u, 1u, rigid);
@@ -67,10 +68,8 @@ fn arguments() {
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    // Dispatched only where the pair is rigid (`arguments`).
     if id.x >= params.width || id.y >= params.height {
-        return;
-    }
-    if state[3] <= 0.0 || state[4] < params.min_consistent {
         return;
     }
     let x = i32(id.x);

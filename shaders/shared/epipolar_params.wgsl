@@ -49,6 +49,12 @@ struct EpipolarParams {
 const EPI_SEGMENT: u32 = 64u;
 const EPI_STRIDE: u32 = 4u;
 
+// Whether the estimate's state (shaders/flow_epipole.wgsl: [3] > 0 once solved, [4] the share
+// of consistent samples) says the pair is rigid, so that the correction runs.
+fn epi_rigid(solved: f32, consistent: f32) -> bool {
+    return solved > 0.0 && consistent >= params.min_consistent;
+}
+
 // Position of pixel centre (x + 0.5, y + 0.5) in the normalised frame of the estimate: origin at
 // the image centre, the longer side spanning 1, so that the epipole's homogeneous vector is
 // well conditioned whether it lies in the image or at infinity.
