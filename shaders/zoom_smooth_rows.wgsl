@@ -14,7 +14,8 @@
 @group(0) @binding(5) var<storage, read> conf_ba: array<f32>;
 @group(0) @binding(6) var<storage, read_write> partial: array<vec2<f32>>;
 
-// Keeps a layer whose flow is all low-confidence usable.
+// Keeps a layer whose flow is all low-confidence usable (keep in sync with
+// `zoom::cpu_smoothed_parallax`).
 const CONF_FLOOR: f32 = 0.01;
 
 @compute @workgroup_size(8, 8, 1)

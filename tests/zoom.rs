@@ -1,13 +1,14 @@
 //! Close-ups: s = 1 reproduces the view, the close-up beats simple magnification against the
-//! dolly ground truth with exact flow, clamping stays finite, a golden image, and the `zoom`
-//! command's bad inputs.
+//! dolly ground truth with exact flow, the layers' smoothing matches its reference, clamping
+//! stays finite, a golden image, and the `zoom` command's bad inputs.
 
 mod common;
 
 use closeup::eval::{psnr, simple_magnify};
+use closeup::flow::FlowParams;
 use closeup::scene::{render_scene, RenderedScene};
 use closeup::views::ViewParams;
-use closeup::zoom::{ZoomOutput, ZoomParams};
+use closeup::zoom::{cpu_smoothed_parallax, ZoomOutput, ZoomParams};
 use closeup::Image;
 
 const W: u32 = 160;
@@ -120,6 +121,74 @@ fn ground_truth_flow_beats_simple_magnification() {
 
 /// Measured 9.86 dB mean over these 11 zooms at 160×120; a regression guard set below it.
 const MIN_MEAN_GAIN_DB: f64 = 6.0;
+
+/// The GPU's layers, closing and region-guided smoothing of the parallax against
+/// `cpu_smoothed_parallax`, on estimated flow with its confidence (the smoothing's weights), so
+/// that the layers' edges are ragged and the weights vary.
+#[test]
+fn gpu_smoothed_parallax_matches_reference() {
+    let r = common::renderer();
+    let s = render_scene("layers", 320, 240).expect("render scene");
+    let (a, b) = (&s.views[0], &s.views[4]);
+    let flow = r.flow(a, b, &FlowParams::default()).expect("flow");
+    let params = ZoomParams {
+        closing_radius: Some(3),
+        smooth_radius: Some(4),
+        ..ZoomParams::default()
+    };
+    let out = r
+        .zoom_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            &params,
+            &ViewParams::default(),
+        )
+        .expect("close-up");
+    assert!(
+        !out.thresholds.is_empty(),
+        "layers has several depth layers"
+    );
+    let reference = cpu_smoothed_parallax(
+        &flow.forward,
+        &flow.backward,
+        Some(&flow.confidence_forward),
+        Some(&flow.confidence_backward),
+        out.direction,
+        &out.thresholds,
+        3,
+        4,
+    );
+    let n = out.parallax.len();
+    let worst = out
+        .parallax
+        .iter()
+        .zip(&reference[..n])
+        .map(|(g, c)| (g - c).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        worst <= 1e-3,
+        "GPU vs reference smoothed parallax: {worst} px"
+    );
+    // The smoothing did something: against the raw parallax along the direction.
+    let moved = flow
+        .forward
+        .vectors
+        .iter()
+        .zip(&reference[..n])
+        .filter(|(v, p)| {
+            let raw = v[0] * out.direction[0] + v[1] * out.direction[1];
+            (raw - **p).abs() > 0.05
+        })
+        .count();
+    assert!(
+        moved > n / 100,
+        "the smoothing moved only {moved} of {n} parallaxes"
+    );
+}
 
 #[test]
 fn clamping_stays_finite_and_is_reported() {

@@ -176,6 +176,9 @@ pub struct ZoomOutput {
     pub parallax_centre: f32,
     /// Parallax thresholds between the depth layers.
     pub thresholds: Vec<f32>,
+    /// A's parallax (px along `direction`) after the region-guided smoothing within the closed
+    /// layers, in A's pixel grid: nearness is this over `parallax_centre`.
+    pub parallax: Vec<f32>,
 }
 
 /// The pipelines of the close-up passes, created once per renderer.
@@ -647,6 +650,8 @@ impl Renderer {
         gpu.queue.submit([enc.finish()]);
         let images = to_images(gpu.read_buffer(&out)?, w, h);
         let mask_values: Vec<f32> = gpu.read_buffer(&mask)?;
+        let mut parallax_a: Vec<f32> = gpu.read_buffer(&smoothed)?;
+        parallax_a.truncate(n);
         let clamp_counts: Vec<u32> = gpu.read_buffer(&stats)?;
         let [image, simple, overlay, view]: [Image; 4] = images
             .try_into()
@@ -667,8 +672,121 @@ impl Renderer {
             direction,
             parallax_centre,
             thresholds,
+            parallax: parallax_a,
         })
     }
+}
+
+/// Plain-Rust reference of the close-up's layers and region-guided smoothing
+/// (shaders/zoom_parallax, zoom_layers, zoom_layer_closing, zoom_smooth_rows and
+/// zoom_smooth_columns) for A's and B's pixels: parallax along `direction` (B's from −F_BA),
+/// labels from `thresholds`, the closing of `closing_radius` (skipped without thresholds or
+/// radius), then the confidence-weighted mean over the `smooth_radius` window of the members of
+/// the pixel's closed layer whose raw label agrees, in the shaders' order of summation. Returns
+/// A's smoothed parallax followed by B's; `None` confidences count as 1, as the upload makes them.
+#[allow(clippy::too_many_arguments)]
+pub fn cpu_smoothed_parallax(
+    flow_ab: &FlowField,
+    flow_ba: &FlowField,
+    conf_ab: Option<&[f32]>,
+    conf_ba: Option<&[f32]>,
+    direction: [f32; 2],
+    thresholds: &[f32],
+    closing_radius: u32,
+    smooth_radius: u32,
+) -> Vec<f32> {
+    // Keep in sync with CONF_FLOOR in shaders/zoom_smooth_rows.wgsl.
+    const CONF_FLOOR: f32 = 0.01;
+    let (w, h) = (flow_ab.width as usize, flow_ab.height as usize);
+    let n = w * h;
+    let mut parallax = vec![0.0f32; 2 * n];
+    for i in 0..n {
+        let a = flow_ab.vectors[i];
+        let b = flow_ba.vectors[i];
+        parallax[i] = a[0] * direction[0] + a[1] * direction[1];
+        parallax[n + i] = -b[0] * direction[0] + -b[1] * direction[1];
+    }
+    let raw: Vec<u32> = parallax
+        .iter()
+        .map(|&p| thresholds.iter().filter(|&&t| p > t).count() as u32)
+        .collect();
+    let mut closed = raw.clone();
+    if closing_radius > 0 && !thresholds.is_empty() {
+        let r = closing_radius as i64;
+        for op in 0..4 {
+            let (along_x, dilate) = (op % 2 == 0, op < 2);
+            let src = closed.clone();
+            for z in 0..2 {
+                for y in 0..h as i64 {
+                    for x in 0..w as i64 {
+                        let mut v = src[z * n + y as usize * w + x as usize];
+                        for d in -r..=r {
+                            let (px, py) = if along_x { (x + d, y) } else { (x, y + d) };
+                            if px < 0 || py < 0 || px >= w as i64 || py >= h as i64 {
+                                continue;
+                            }
+                            let l = src[z * n + py as usize * w + px as usize];
+                            v = if dilate { v.max(l) } else { v.min(l) };
+                        }
+                        closed[z * n + y as usize * w + x as usize] = v;
+                    }
+                }
+            }
+        }
+    }
+    let r = smooth_radius as i64;
+    let mut partial = vec![[0.0f32; 2]; 2 * n];
+    for z in 0..2 {
+        let conf = if z == 0 { conf_ab } else { conf_ba };
+        for y in 0..h {
+            let base = z * n + y * w;
+            for x in 0..w as i64 {
+                let own = closed[base + x as usize];
+                let mut acc = [0.0f32; 2];
+                for d in -r..=r {
+                    let xx = x + d;
+                    if xx < 0 || xx >= w as i64 {
+                        continue;
+                    }
+                    let j = base + xx as usize;
+                    if closed[j] == own && raw[j] == own {
+                        let c = conf.map_or(1.0, |c| c[y * w + xx as usize]);
+                        let wt = c.max(CONF_FLOOR);
+                        acc[0] += wt * parallax[j];
+                        acc[1] += wt;
+                    }
+                }
+                partial[base + x as usize] = acc;
+            }
+        }
+    }
+    let mut smoothed = vec![0.0f32; 2 * n];
+    for z in 0..2 {
+        for y in 0..h as i64 {
+            for x in 0..w {
+                let i = z * n + y as usize * w + x;
+                let own = closed[i];
+                let mut acc = [0.0f32; 2];
+                for d in -r..=r {
+                    let yy = y + d;
+                    if yy < 0 || yy >= h as i64 {
+                        continue;
+                    }
+                    let j = z * n + yy as usize * w + x;
+                    if closed[j] == own {
+                        acc[0] += partial[j][0];
+                        acc[1] += partial[j][1];
+                    }
+                }
+                smoothed[i] = if acc[1] > 0.0 && smooth_radius > 0 {
+                    acc[0] / acc[1]
+                } else {
+                    parallax[i]
+                };
+            }
+        }
+    }
+    smoothed
 }
 
 fn zoom_row(method: &str, z: &crate::scene::ZoomMeta, img: &Image, truth: &Image) -> EvalRow {
