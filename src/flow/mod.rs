@@ -1609,8 +1609,9 @@ pub(crate) const EPIPOLAR_SEARCH_RANGE: f32 = 0.5;
 /// and at most this (px).
 pub(crate) const EPIPOLAR_SEARCH_RANGE_MAX: f32 = 16.0;
 /// The search keeps its best candidate only where it costs less than this share of the
-/// pixel's own vector: clearly better, not a sub-pixel wobble of a vector already right
-/// (`thin` close-ups at 0.7: 25.3 dB, at 0.5: 26.8).
+/// pixel's own vector: clearly better, not a sub-pixel wobble of a vector already right (an
+/// earlier half-pixel version, `thin` close-ups from the flow without its confidence: 25.3 dB
+/// at 0.7, 26.8 at 0.5, 27.0 at 0.35; the round rule rather than the best value).
 pub(crate) const EPIPOLAR_SEARCH_GAIN: f32 = 0.5;
 /// Half-width of the search's square patch and the most whole-pixel steps either side (keep in
 /// sync with SEARCH_RADIUS and MAX_STEPS there).
