@@ -17,6 +17,7 @@
 // forward–backward check that follows marks it, and the occlusion fill replaces it.
 #import common
 #import epipolar_params
+#import flow_sample
 
 @group(0) @binding(0) var<uniform> params: EpipolarParams;
 // The flow's source luma and the other view's (as the flow saw them).
@@ -33,26 +34,6 @@ const SEARCH_RADIUS: i32 = 2;
 const SEARCH_TAPS: u32 = 25u;
 // Whole-pixel steps of the coarse search: at most this many either side.
 const MAX_STEPS: i32 = 32;
-
-fn target_at(x: i32, y: i32) -> f32 {
-    return target_img[clamp_xy(x, y, params.width, params.height)];
-}
-
-// The target, bilinear at `s` (pixel centres at half-integers, positions clamped to the image).
-fn sample_target(s: vec2<f32>) -> f32 {
-    let f = clamp(
-        s - vec2<f32>(0.5),
-        vec2<f32>(-1.0),
-        vec2<f32>(f32(params.width), f32(params.height)),
-    );
-    let f0 = floor(f);
-    let a = f - f0;
-    let x = i32(f0.x);
-    let y = i32(f0.y);
-    let top = mix(target_at(x, y), target_at(x + 1, y), a.x);
-    let bottom = mix(target_at(x, y + 1), target_at(x + 1, y + 1), a.x);
-    return mix(top, bottom, a.y);
-}
 
 // One invocation, after the estimate: the search's workgroup counts, none where the pair is not
 // rigid. Every invocation costs on lavapipe, even one that returns at once: dispatched over the

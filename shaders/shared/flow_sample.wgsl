@@ -1,6 +1,7 @@
 // Bilinear sampling at a continuous position, borders clamped (pulled in with
 // `#import flow_sample`): the taps, and the flow's target image sampled with them. The importing
-// pass declares `params: FlowLevelParams` and `target_img: array<f32>`.
+// pass declares `params` (FlowLevelParams or EpipolarParams: its `width` and `height`) and
+// `target_img: array<f32>`.
 
 // The four texels around a continuous position of a level (indices of the top-left, top-right,
 // bottom-left, bottom-right texel, borders clamped) and the fractional offset between them.

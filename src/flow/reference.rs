@@ -477,21 +477,6 @@ pub fn cpu_epipolar_search(
     let taps = ((2 * r + 1) * (2 * r + 1)) as f32;
     let inv = 1.0 / (2.0 * p.search_sigma * p.search_sigma);
     let scale = 1.0 / w.max(h) as f32;
-    let mix = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
-    let sample = |sx: f32, sy: f32| {
-        let fx = (sx - 0.5).clamp(-1.0, w as f32);
-        let fy = (sy - 0.5).clamp(-1.0, h as f32);
-        let (x0, y0) = (fx.floor(), fy.floor());
-        let (ax, ay) = (fx - x0, fy - y0);
-        let (x, y) = (x0 as i64, y0 as i64);
-        let top = mix(at(target, w, h, x, y), at(target, w, h, x + 1, y), ax);
-        let bottom = mix(
-            at(target, w, h, x, y + 1),
-            at(target, w, h, x + 1, y + 1),
-            ax,
-        );
-        mix(top, bottom, ay)
-    };
     for y in 0..h as i64 {
         for x in 0..w as i64 {
             let i = (y * w as i64 + x) as usize;
@@ -520,7 +505,7 @@ pub fn cpu_epipolar_search(
             let f0 = flow[i];
             let cost = |f: [f32; 2]| {
                 patch.iter().fold(0.0f32, |acc, &(dx, dy, v, wt)| {
-                    let s = sample(px + f[0] + dx as f32, py + f[1] + dy as f32);
+                    let s = bilinear(target, w, h, px + f[0] + dx as f32, py + f[1] + dy as f32);
                     acc + wt * (s - v).abs()
                 })
             };
