@@ -44,7 +44,31 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         sum += row;
     }
     let mean = sum / f32((x1 - x0) * (y1 - y0));
+    // A textured cell informs its flat neighbours only where its image varies along its own
+    // motion: an edge parallel to the motion (a panel's top edge under a sideways baseline)
+    // measures nothing of the motion's length, which the smoothing carried in from elsewhere,
+    // and as the smallest offer it would win. Without motion any gradient counts.
+    let speed = length(mean);
+    let along = select(vec2<f32>(0.0), mean / speed, speed > FLAT_STILL);
+    var energy = 0.0;
+    if !flat {
+        for (var y = y0; y < y1; y++) {
+            let up = select(y, y - 1u, y > 0u);
+            let down = min(y + 1u, params.height - 1u);
+            for (var x = x0; x < x1; x++) {
+                let left = select(x, x - 1u, x > 0u);
+                let right = min(x + 1u, params.width - 1u);
+                let g = 0.5 * vec2<f32>(
+                    luma[y * params.width + right] - luma[y * params.width + left],
+                    luma[down * params.width + x] - luma[up * params.width + x],
+                );
+                let e = select(dot(g, g), dot(g, along) * dot(g, along), speed > FLAT_STILL);
+                energy += e;
+            }
+        }
+    }
+    let informs = !flat && energy >= params.seed_energy;
     let c = id.y * params.cells_w + id.x;
-    cells[c] = vec4<f32>(select(0.0, 1.0, flat), mean, 0.0);
+    cells[c] = vec4<f32>(select(0.0, 1.0, flat), mean, select(0.0, 1.0, informs));
     state[c] = vec4<f32>(0.0);
 }

@@ -21,7 +21,8 @@ struct Carry {
 fn visit(c: u32, carry: Carry) -> Carry {
     let cell = cells[c];
     if cell.x == 0.0 {
-        return Carry(cell.yz, true);
+        // A textured cell that measures nothing of its motion neither offers nor passes one on.
+        return Carry(cell.yz, cell.w != 0.0);
     }
     var s = state[c];
     // Strictly smaller only: ties keep what the cell has, so the order of the sweeps decides

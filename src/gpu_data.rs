@@ -91,7 +91,9 @@ pub struct FlatParams {
     pub cells_h: u32,
     /// Pixels around a cell that must be flat too.
     pub margin: u32,
-    pub _pad: [u32; 2],
+    /// Least gradient energy along its motion for a textured cell to offer that motion.
+    pub seed_energy: f32,
+    pub _pad: u32,
 }
 const _: () = assert!(std::mem::size_of::<FlatParams>() == 32);
 

@@ -268,6 +268,38 @@ fn gpu_flat_prior_matches_reference() {
     assert!(moved > 0.5, "the prior barely changed the flow: {moved} px");
 }
 
+/// A flat area bounded above by an edge parallel to the motion and on the left by one across
+/// it. The parallel edge's flow (its length carried in by the smoothing, here 3 px) is smaller
+/// than the crossing edge's (5 px, the area's own): the area must take the crossing edge's, as
+/// the parallel edge measured nothing of the motion's length.
+#[test]
+fn flat_prior_ignores_edges_parallel_to_the_motion() {
+    let (w, h) = (40u32, 40u32);
+    let mut luma = vec![0.3f32; (w * h) as usize];
+    let mut flow = vec![[-1.0f32, 0.0]; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            if x < 10 {
+                luma[i] = 0.0;
+            } else if y < 10 {
+                luma[i] = 0.8;
+            }
+            if x < 12 {
+                flow[i] = [-5.0, 0.0];
+            } else if y < 12 {
+                flow[i] = [-3.0, 0.0];
+            }
+        }
+    }
+    let out = cpu_flat_prior(&luma, w, h, &flow);
+    let inside = out[(25 * w + 25) as usize];
+    assert!(
+        (inside[0] + 5.0).abs() < 1e-6 && inside[1].abs() < 1e-6,
+        "the flat area took {inside:?}"
+    );
+}
+
 /// A→B AEPE of `a`, `b` (a scene's views 0 and 1, possibly altered) on the scene's non-occluded
 /// pixels.
 fn forward_aepe(

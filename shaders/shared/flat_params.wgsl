@@ -10,9 +10,14 @@ struct FlatParams {
     cells_h: u32,
     // Pixels around a cell that must be flat too, so that a cell touching an edge is a seed.
     margin: u32,
+    // Least sum over a textured cell's pixels of the squared luma gradient along its mean
+    // motion (normalised luma) for the cell to offer that motion.
+    seed_energy: f32,
     _pad0: u32,
-    _pad1: u32,
 }
+
+// Mean motion (px) below which a cell counts as still and any gradient direction informs.
+const FLAT_STILL: f32 = 1e-3;
 
 // The pixels of cell (cx, cy): x in [x0, x1), y in [y0, y1), as (x0, y0, x1, y1); the last row
 // and column of cells may be cut by the image.
@@ -24,5 +29,6 @@ fn cell_rect(params: FlatParams, cx: u32, cy: u32) -> vec4<u32> {
     return vec4<u32>(x0, y0, x1, y1);
 }
 
-// Cell records: `cells[c]` = (1 if flat else 0, mean flow of the cell, 0); `state[c]` = (the
+// Cell records: `cells[c]` = (1 if flat else 0, mean flow of the cell, 1 if the cell is
+// textured and its gradient along that flow reaches `seed_energy`); `state[c]` = (the
 // flow the flat cell takes, 1 once it has one, 0).

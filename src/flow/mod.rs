@@ -141,7 +141,10 @@ pub struct FlowParams {
     /// photographs without such areas are unchanged. It assumes smaller displacement means
     /// farther, as between two views of a still scene (after registration) or from a still
     /// camera; a panning camera breaks that, but only inside areas whose motion no estimator
-    /// can observe.
+    /// can observe. A textured cell offers its flow only where its image varies along that
+    /// flow (`FLAT_SEED_ENERGY`): an edge parallel to the motion, whose flow's length is the
+    /// smoothing's, had been the smallest offer of `flat`'s panels (A→B AEPE 1.233 → 1.092 px, B→A 1.290 → 1.204,
+    /// close-ups 33.16 → 34.45 dB; the other scenes and the Big Buck Bunny pair unchanged).
     pub flat_prior: bool,
     /// Aperture correction of rigid pairs, applied to the final flow after the flat prior:
     /// along an edge or a thin line the estimate measures only the motion across the structure
@@ -1566,6 +1569,16 @@ pub(crate) const FLAT_SPREAD_ROUNDS: u32 = 4;
 /// Pixels around a cell that must be flat too: a cell within this of an edge is a seed, whose
 /// mean flow is the edge's rather than the flat side's.
 pub(crate) const FLAT_MARGIN: u32 = 2;
+/// Least sum over a textured cell's pixels of (∇L · d)², L the normalised luma (std 0.15) and
+/// d its mean motion's direction, for the cell to offer that motion to the flat cells it
+/// touches: about one pixel of a strong edge across the motion (central difference 0.032,
+/// 8 levels of a typical photograph's 8-bit luma), or a 4 × 4 cell of 2-level steps. Below it
+/// the cell measured nothing of the motion's length: an edge parallel to the motion, or a
+/// faint area's 1-level steps, whose LK left the length wherever the smoothing carried it.
+pub(crate) const FLAT_SEED_ENERGY: f32 = 1e-3;
+/// Mean motion (px) below which a cell counts as still and the gradient in any direction
+/// informs (`FLAT_STILL` in shaders/shared/flat_params.wgsl).
+pub(crate) const FLAT_STILL: f32 = 1e-3;
 
 /// Reweighting rounds of the epipole estimate (the last one's consistent share is measured
 /// against the estimate of the round before).
@@ -1664,6 +1677,7 @@ pub(crate) fn flat_grid(width: u32, height: u32) -> FlatParams {
         cells_w: width.div_ceil(cell),
         cells_h: height.div_ceil(cell),
         margin: FLAT_MARGIN,
+        seed_energy: FLAT_SEED_ENERGY,
         ..Default::default()
     }
 }

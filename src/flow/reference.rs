@@ -390,6 +390,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
     let (cw, ch, cell, margin) = (g.cells_w, g.cells_h, g.cell, g.margin);
     let at = |x: u32, y: u32| (y * w + x) as usize;
     let mut flat = vec![false; (cw * ch) as usize];
+    let mut informs = vec![false; (cw * ch) as usize];
     let mut mean = vec![[0.0f32; 2]; (cw * ch) as usize];
     for cy in 0..ch {
         for cx in 0..cw {
@@ -411,7 +412,35 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
                 sum[1] += row[1];
             }
             let n = ((x1 - x0) * (y1 - y0)) as f32;
-            mean[c] = [sum[0] / n, sum[1] / n];
+            let m = [sum[0] / n, sum[1] / n];
+            mean[c] = m;
+            if !flat[c] {
+                let length = (m[0] * m[0] + m[1] * m[1]).sqrt();
+                let still = length <= super::FLAT_STILL;
+                let along = if still {
+                    [0.0, 0.0]
+                } else {
+                    [m[0] / length, m[1] / length]
+                };
+                let mut energy = 0.0f32;
+                for y in y0..y1 {
+                    let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
+                    for x in x0..x1 {
+                        let (left, right) = (x.saturating_sub(1), (x + 1).min(w - 1));
+                        let grad = [
+                            0.5 * (luma[at(right, y)] - luma[at(left, y)]),
+                            0.5 * (luma[at(x, down)] - luma[at(x, up)]),
+                        ];
+                        energy += if still {
+                            grad[0] * grad[0] + grad[1] * grad[1]
+                        } else {
+                            let d = grad[0] * along[0] + grad[1] * along[1];
+                            d * d
+                        };
+                    }
+                }
+                informs[c] = energy >= g.seed_energy;
+            }
         }
     }
     let mut state: Vec<Option<[f32; 2]>> = vec![None; (cw * ch) as usize];
@@ -420,7 +449,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
         let mut carry: Option<[f32; 2]> = None;
         for c in cells {
             if !flat[c] {
-                carry = Some(mean[c]);
+                carry = informs[c].then_some(mean[c]);
                 continue;
             }
             if let Some(v) = carry {
