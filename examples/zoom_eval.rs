@@ -5,7 +5,7 @@
 //! the pixels a parallax layer needs (for ablations).
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
-use closeup::flow::FlowParams;
+use closeup::pipeline::PipelineOptions;
 use closeup::views::ViewParams;
 use closeup::zoom::{ZoomOutput, ZoomParams};
 use closeup::{GpuOptions, Renderer};
@@ -33,19 +33,30 @@ fn main() -> anyhow::Result<()> {
     let vp = ViewParams::default();
     let mut all = [0.0f64; 3];
     for name in &names {
-        let s = closeup::scene::render_scene(name, w, h)?;
-        let data = SceneData {
-            meta: s.meta.clone(),
-            views: s.views.clone(),
-            flow_01: s.flow_01.clone(),
-            flow_10: s.flow_10.clone(),
-            occ_01: s.occ_01.clone(),
-            occ_10: s.occ_10.clone(),
-            zooms: s.zooms.clone(),
+        // A directory is a scene as `closeup scene` wrote it (8-bit PNGs, what `closeup eval`
+        // scores); a name renders the scene in floating point.
+        let data = if std::path::Path::new(name).is_dir() {
+            SceneData::load(std::path::Path::new(name))?
+        } else {
+            let s = closeup::scene::render_scene(name, w, h)?;
+            SceneData {
+                meta: s.meta.clone(),
+                views: s.views.clone(),
+                flow_01: s.flow_01.clone(),
+                flow_10: s.flow_10.clone(),
+                occ_01: s.occ_01.clone(),
+                occ_10: s.occ_10.clone(),
+                zooms: s.zooms.clone(),
+            }
         };
+        let name = &std::path::Path::new(name)
+            .file_name()
+            .map_or(name.clone(), |f| f.to_string_lossy().into_owned());
         let (a, b) = (data.view_a(), data.view_b());
         let started = std::time::Instant::now();
-        let flow = r.flow(a, b, &FlowParams::default())?;
+        // The pipeline's flow, colour correction and registration included, as `closeup eval`.
+        let pair = r.prepare_pair(a, b, &PipelineOptions::default())?;
+        let flow = &pair.flow;
         let flow_s = started.elapsed().as_secs_f64();
         let mut sums = [0.0f64; 3];
         for (z, truth) in data.meta.zooms.iter().zip(&data.zooms) {
