@@ -300,6 +300,32 @@ fn flat_prior_ignores_edges_parallel_to_the_motion() {
     );
 }
 
+/// Two flat areas meeting at an edge: the pixels of the flat colour in the textured cells
+/// beside the edge take their area's flow instead of their own blend, except the pixel next
+/// to the edge, which keeps the flow the edge's pixels are consistent with.
+#[test]
+fn flat_prior_reaches_the_flat_side_of_an_edge() {
+    let (w, h) = (48u32, 16u32);
+    // In the 4 px cell 16..19, whose pixels 17 and 18 see the edge: it offers its flow.
+    let edge = 18;
+    let luma: Vec<f32> = (0..w * h)
+        .map(|i| if i % w < edge { 0.3 } else { 0.8 })
+        .collect();
+    let flow: Vec<[f32; 2]> = (0..w * h)
+        .map(|i| match i % w {
+            x if x < 16 => [-5.0, 0.0],
+            x if x < edge => [-6.0, 0.0],
+            _ => [-7.0, 0.0],
+        })
+        .collect();
+    let out = cpu_flat_prior(&luma, w, h, &flow);
+    let row = 8 * w as usize;
+    let area = out[row + 5];
+    assert!(area != [-5.0, 0.0], "the flat area kept its own flow");
+    assert_eq!(out[row + 16], area, "a flat-coloured pixel beside the edge");
+    assert_eq!(out[row + 17], [-6.0, 0.0], "the pixel next to the edge");
+}
+
 /// A→B AEPE of `a`, `b` (a scene's views 0 and 1, possibly altered) on the scene's non-occluded
 /// pixels.
 fn forward_aepe(

@@ -84,8 +84,8 @@ pub struct FlowParamArgs {
     #[arg(long, default_value_t = FlowParams::default().texture_threshold)]
     pub flow_texture_threshold: f32,
     /// Areas of exactly constant colour (no motion to measure) take the smallest flow of the
-    /// textured surround they touch, their farthest neighbour (`farthest`), or keep what the
-    /// smoothing carried in from their edges (`off`).
+    /// textured surround they touch where its image varies along that flow, their farthest
+    /// neighbour (`farthest`), or keep what the smoothing carried in from their edges (`off`).
     #[arg(long, value_enum, default_value_t = FlatPriorArg::Farthest)]
     pub flow_flat_prior: FlatPriorArg,
     /// Aperture correction of rigid pairs: where the flow field is that of a rigid scene,

@@ -143,8 +143,12 @@ pub struct FlowParams {
     /// camera; a panning camera breaks that, but only inside areas whose motion no estimator
     /// can observe. A textured cell offers its flow only where its image varies along that
     /// flow (`FLAT_SEED_ENERGY`): an edge parallel to the motion, whose flow's length is the
-    /// smoothing's, had been the smallest offer of `flat`'s panels (A→B AEPE 1.233 → 1.092 px, B→A 1.290 → 1.204,
-    /// close-ups 33.16 → 34.45 dB; the other scenes and the Big Buck Bunny pair unchanged).
+    /// smoothing's, had been the smallest offer of `flat`'s panels (AEPE A→B 1.233 → 1.092 px,
+    /// B→A 1.290 → 1.204, close-ups 33.16 → 34.45 dB). And the pixels of an area's exact
+    /// colour in the textured cells beside it, but for those next to another colour, take the
+    /// area's flow too; they had kept a blend with the other side of the edge (`flat` AEPE
+    /// 0.950 / 1.100 px, close-ups 35.31 dB, views 54.43 → 54.08 dB). Both left the other
+    /// scenes, the Big Buck Bunny pair and Motorcycle unchanged.
     pub flat_prior: bool,
     /// Aperture correction of rigid pairs, applied to the final flow after the flat prior:
     /// along an edge or a thin line the estimate measures only the motion across the structure
@@ -817,7 +821,7 @@ impl FlowPasses {
                 bind(
                     "apply",
                     &self.flat_apply,
-                    &[&flat_params, &flat_cells, &flat_state, flow],
+                    &[&flat_params, &flat_cells, &flat_state, flow, luma],
                 ),
             ]);
         }

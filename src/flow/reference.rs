@@ -472,12 +472,65 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
             sweep(&mut (0..ch).rev().map(column), &mut state);
         }
     }
+    // The pixel and its four neighbours inside the image all have luma `l`.
+    let interior_of = |x: u32, y: u32, l: f32| {
+        luma[at(x, y)] == l
+            && (x == 0 || luma[at(x - 1, y)] == l)
+            && (x + 1 == w || luma[at(x + 1, y)] == l)
+            && (y == 0 || luma[at(x, y - 1)] == l)
+            && (y + 1 == h || luma[at(x, y + 1)] == l)
+    };
+    // The reached flat cells one and two cells away along −x, +x, −y, +y, in the GPU's order.
+    const OFFSETS: [(i64, i64); 8] = [
+        (-1, 0),
+        (1, 0),
+        (0, -1),
+        (0, 1),
+        (-2, 0),
+        (2, 0),
+        (0, -2),
+        (0, 2),
+    ];
     let mut out = flow.to_vec();
-    for y in 0..h {
-        for x in 0..w {
-            let c = ((y / cell) * cw + x / cell) as usize;
-            if let (true, Some(v)) = (flat[c], state[c]) {
-                out[at(x, y)] = v;
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let c = (cy * cw + cx) as usize;
+            let (x0, y0) = (cx * cell, cy * cell);
+            let (x1, y1) = ((x0 + cell).min(w), (y0 + cell).min(h));
+            if flat[c] {
+                if let Some(v) = state[c] {
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            out[at(x, y)] = v;
+                        }
+                    }
+                }
+                continue;
+            }
+            let areas: Vec<(f32, [f32; 2])> = OFFSETS
+                .iter()
+                .filter_map(|&(dx, dy)| {
+                    let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
+                    if nx < 0 || ny < 0 || nx >= cw as i64 || ny >= ch as i64 {
+                        return None;
+                    }
+                    let nc = (ny as u32 * cw + nx as u32) as usize;
+                    let v = state[nc].filter(|_| flat[nc])?;
+                    Some((luma[at(nx as u32 * cell, ny as u32 * cell)], v))
+                })
+                .collect();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let mut best: Option<[f32; 2]> = None;
+                    for &(l, v) in &areas {
+                        if best.is_none_or(|b| norm(v) < norm(b)) && interior_of(x, y, l) {
+                            best = Some(v);
+                        }
+                    }
+                    if let Some(v) = best {
+                        out[at(x, y)] = v;
+                    }
+                }
             }
         }
     }
