@@ -47,10 +47,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // A textured cell informs its flat neighbours only where its image varies along its own
     // motion: an edge parallel to the motion (a panel's top edge under a sideways baseline)
     // measures nothing of the motion's length, which the smoothing carried in from elsewhere,
-    // and as the smallest offer it would win. Without motion any gradient counts.
+    // and as the smallest offer it would win. Without motion any gradient counts. What it
+    // offers is its pixels' flow weighted by the same measure: that of the pixels that saw the
+    // motion (an edge's own), not the blends of the flat pixels beside them, which had pulled
+    // a near panel's offer towards the far side's motion.
     let speed = length(mean);
     let along = select(vec2<f32>(0.0), mean / speed, speed > FLAT_STILL);
     var energy = 0.0;
+    var weighted = vec2<f32>(0.0);
     if !flat {
         for (var y = y0; y < y1; y++) {
             let up = select(y, y - 1u, y > 0u);
@@ -64,11 +68,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 );
                 let e = select(dot(g, g), dot(g, along) * dot(g, along), speed > FLAT_STILL);
                 energy += e;
+                weighted += e * flow[y * params.width + x];
             }
         }
     }
     let informs = !flat && energy >= params.seed_energy;
     let c = id.y * params.cells_w + id.x;
-    cells[c] = vec4<f32>(select(0.0, 1.0, flat), mean, select(0.0, 1.0, informs));
+    let offer = select(mean, weighted / max(energy, 1e-30), informs);
+    cells[c] = vec4<f32>(select(0.0, 1.0, flat), offer, select(0.0, 1.0, informs));
     state[c] = vec4<f32>(0.0);
 }

@@ -144,11 +144,13 @@ pub struct FlowParams {
     /// can observe. A textured cell offers its flow only where its image varies along that
     /// flow (`FLAT_SEED_ENERGY`): an edge parallel to the motion, whose flow's length is the
     /// smoothing's, had been the smallest offer of `flat`'s panels (AEPE A→B 1.233 → 1.092 px,
-    /// B→A 1.290 → 1.204, close-ups 33.16 → 34.45 dB). And the pixels of an area's exact
-    /// colour in the textured cells beside it, but for those next to another colour, take the
-    /// area's flow too; they had kept a blend with the other side of the edge (`flat` AEPE
-    /// 0.950 / 1.100 px, close-ups 35.31 dB, views 54.43 → 54.08 dB). Both left the other
-    /// scenes, the Big Buck Bunny pair and Motorcycle unchanged.
+    /// B→A 1.290 → 1.204, close-ups 33.16 → 34.45 dB). The pixels of an area's exact colour in
+    /// the textured cells beside it, but for those next to another colour, take the area's
+    /// flow too; they had kept a blend with the other side of the edge (AEPE 0.950 / 1.100 px,
+    /// close-ups 35.31 dB, views 54.43 → 54.08 dB). And a cell offers its pixels' flow
+    /// weighted by their squared gradient along it, the edge's own rather than the blends
+    /// beside it (AEPE 1.015 / 1.034 px, close-ups 36.23 dB, views 54.50 dB). All three left
+    /// the other scenes, the Big Buck Bunny pair and Motorcycle unchanged.
     pub flat_prior: bool,
     /// Aperture correction of rigid pairs, applied to the final flow after the flat prior:
     /// along an edge or a thin line the estimate measures only the motion across the structure
@@ -1579,6 +1581,7 @@ pub(crate) const FLAT_MARGIN: u32 = 2;
 /// 8 levels of a typical photograph's 8-bit luma), or a 4 × 4 cell of 2-level steps. Below it
 /// the cell measured nothing of the motion's length: an edge parallel to the motion, or a
 /// faint area's 1-level steps, whose LK left the length wherever the smoothing carried it.
+/// The same (∇L · d)² weighs each pixel's flow in what the cell offers.
 pub(crate) const FLAT_SEED_ENERGY: f32 = 1e-3;
 /// Mean motion (px) below which a cell counts as still and the gradient in any direction
 /// informs (`FLAT_STILL` in shaders/shared/flat_params.wgsl).

@@ -391,7 +391,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
     let at = |x: u32, y: u32| (y * w + x) as usize;
     let mut flat = vec![false; (cw * ch) as usize];
     let mut informs = vec![false; (cw * ch) as usize];
-    let mut mean = vec![[0.0f32; 2]; (cw * ch) as usize];
+    let mut offer = vec![[0.0f32; 2]; (cw * ch) as usize];
     for cy in 0..ch {
         for cx in 0..cw {
             let (x0, y0) = (cx * cell, cy * cell);
@@ -413,7 +413,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
             }
             let n = ((x1 - x0) * (y1 - y0)) as f32;
             let m = [sum[0] / n, sum[1] / n];
-            mean[c] = m;
+            offer[c] = m;
             if !flat[c] {
                 let length = (m[0] * m[0] + m[1] * m[1]).sqrt();
                 let still = length <= super::FLAT_STILL;
@@ -423,6 +423,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
                     [m[0] / length, m[1] / length]
                 };
                 let mut energy = 0.0f32;
+                let mut weighted = [0.0f32; 2];
                 for y in y0..y1 {
                     let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
                     for x in x0..x1 {
@@ -431,15 +432,22 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
                             0.5 * (luma[at(right, y)] - luma[at(left, y)]),
                             0.5 * (luma[at(x, down)] - luma[at(x, up)]),
                         ];
-                        energy += if still {
+                        let e = if still {
                             grad[0] * grad[0] + grad[1] * grad[1]
                         } else {
                             let d = grad[0] * along[0] + grad[1] * along[1];
                             d * d
                         };
+                        energy += e;
+                        let v = flow[at(x, y)];
+                        weighted[0] += e * v[0];
+                        weighted[1] += e * v[1];
                     }
                 }
                 informs[c] = energy >= g.seed_energy;
+                if informs[c] {
+                    offer[c] = [weighted[0] / energy, weighted[1] / energy];
+                }
             }
         }
     }
@@ -449,7 +457,7 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
         let mut carry: Option<[f32; 2]> = None;
         for c in cells {
             if !flat[c] {
-                carry = informs[c].then_some(mean[c]);
+                carry = informs[c].then_some(offer[c]);
                 continue;
             }
             if let Some(v) = carry {
