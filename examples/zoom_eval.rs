@@ -1,8 +1,9 @@
 //! Close-up scores on the synthetic scenes: per scene, the mean PSNR over its zooms of simple
 //! magnification of the true view at t, of the close-up from estimated flow and from the exact
-//! flow. `cargo run --release --example zoom_eval -- [WxH] [scene ...]`; ZOOM_CLOSING and
+//! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`; ZOOM_CLOSING and
 //! ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the smallest share of
 //! the pixels a parallax layer needs (for ablations).
+use closeup::align::RegisterMode;
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
 use closeup::pipeline::PipelineOptions;
@@ -54,8 +55,14 @@ fn main() -> anyhow::Result<()> {
             .map_or(name.clone(), |f| f.to_string_lossy().into_owned());
         let (a, b) = (data.view_a(), data.view_b());
         let started = std::time::Instant::now();
-        // The pipeline's flow, colour correction and registration included, as `closeup eval`.
-        let pair = r.prepare_pair(a, b, &PipelineOptions::default())?;
+        // The pipeline's flow with colour correction, as `closeup eval` by default: without
+        // registration, whose homography would put the flow in a frame the zooms below (of the
+        // unregistered views) do not share.
+        let options = PipelineOptions {
+            register: RegisterMode::Off,
+            ..Default::default()
+        };
+        let pair = r.prepare_pair(a, b, &options)?;
         let flow = &pair.flow;
         let flow_s = started.elapsed().as_secs_f64();
         let mut sums = [0.0f64; 3];
