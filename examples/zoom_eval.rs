@@ -1,8 +1,8 @@
 //! Close-up scores on the synthetic scenes: per scene, the mean PSNR over its zooms of simple
 //! magnification of the true view at t, of the close-up from estimated flow and from the exact
-//! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`; ZOOM_CLOSING and
-//! ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the smallest share of
-//! the pixels a parallax layer needs (for ablations).
+//! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`;
+//! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
+//! smallest share of the pixels a parallax layer needs (for ablations).
 use closeup::align::RegisterMode;
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
