@@ -1,6 +1,7 @@
 // Flat-area prior, step 1 of 3: per cell, whether the image is exactly constant over the cell
-// and a margin around it (no texture: the flow there carries no evidence of its own), and the
-// mean flow of the cell (what a textured cell offers its flat neighbours).
+// and a margin around it (no texture: the flow there carries no evidence of its own), and what
+// a textured cell offers its flat neighbours: whether its image measures its motion, and the
+// flow its pixels measured.
 #import flat_params
 
 @group(0) @binding(0) var<uniform> params: FlatParams;

@@ -17,6 +17,7 @@ struct FlatParams {
 }
 
 // Mean motion (px) below which a cell counts as still and any gradient direction informs.
+// Keep in sync with `FLAT_STILL` in src/flow/mod.rs.
 const FLAT_STILL: f32 = 1e-3;
 
 // The pixels of cell (cx, cy): x in [x0, x1), y in [y0, y1), as (x0, y0, x1, y1); the last row
@@ -29,6 +30,7 @@ fn cell_rect(params: FlatParams, cx: u32, cy: u32) -> vec4<u32> {
     return vec4<u32>(x0, y0, x1, y1);
 }
 
-// Cell records: `cells[c]` = (1 if flat else 0, mean flow of the cell, 1 if the cell is
-// textured and its gradient along that flow reaches `seed_energy`); `state[c]` = (the
-// flow the flat cell takes, 1 once it has one, 0).
+// Cell records: `cells[c]` = (1 if flat else 0, the cell's flow, 1 if the cell is textured and
+// its gradient along its mean flow reaches `seed_energy`), the flow being the mean, or for a
+// cell that informs its pixels' flow weighted by that gradient squared; `state[c]` = (the flow
+// the flat cell takes, 1 once it has one, 0).
