@@ -2,6 +2,7 @@
 // and a margin around it (no texture: the flow there carries no evidence of its own), and what
 // a textured cell offers its flat neighbours: whether its image measures its motion, and the
 // flow its pixels measured.
+#import common
 #import flat_params
 
 @group(0) @binding(0) var<uniform> params: FlatParams;
@@ -57,19 +58,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var energy = 0.0;
     var weighted = vec2<f32>(0.0);
     if !flat {
-        for (var y = y0; y < y1; y++) {
-            let up = select(y, y - 1u, y > 0u);
-            let down = min(y + 1u, params.height - 1u);
-            for (var x = x0; x < x1; x++) {
-                let left = select(x, x - 1u, x > 0u);
-                let right = min(x + 1u, params.width - 1u);
+        let w = params.width;
+        let h = params.height;
+        for (var y = i32(y0); y < i32(y1); y++) {
+            for (var x = i32(x0); x < i32(x1); x++) {
                 let g = 0.5 * vec2<f32>(
-                    luma[y * params.width + right] - luma[y * params.width + left],
-                    luma[down * params.width + x] - luma[up * params.width + x],
+                    luma[clamp_xy(x + 1, y, w, h)] - luma[clamp_xy(x - 1, y, w, h)],
+                    luma[clamp_xy(x, y + 1, w, h)] - luma[clamp_xy(x, y - 1, w, h)],
                 );
                 let e = select(dot(g, g), dot(g, along) * dot(g, along), speed > FLAT_STILL);
                 energy += e;
-                weighted += e * flow[y * params.width + x];
+                weighted += e * flow[u32(y) * w + u32(x)];
             }
         }
     }

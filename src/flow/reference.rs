@@ -425,12 +425,13 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
                 let mut energy = 0.0f32;
                 let mut weighted = [0.0f32; 2];
                 for y in y0..y1 {
-                    let (up, down) = (y.saturating_sub(1), (y + 1).min(h - 1));
                     for x in x0..x1 {
-                        let (left, right) = (x.saturating_sub(1), (x + 1).min(w - 1));
+                        let (xi, yi) = (x as i64, y as i64);
                         let grad = [
-                            0.5 * (luma[at(right, y)] - luma[at(left, y)]),
-                            0.5 * (luma[at(x, down)] - luma[at(x, up)]),
+                            0.5 * (self::at(luma, w, h, xi + 1, yi)
+                                - self::at(luma, w, h, xi - 1, yi)),
+                            0.5 * (self::at(luma, w, h, xi, yi + 1)
+                                - self::at(luma, w, h, xi, yi - 1)),
                         ];
                         let e = if still {
                             grad[0] * grad[0] + grad[1] * grad[1]
