@@ -2,7 +2,12 @@
 //! magnification of the true view at t, of the close-up from estimated flow and from the exact
 //! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`;
 //! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
-//! smallest share of the pixels a parallax layer needs (for ablations).
+//! smallest share of the pixels a parallax layer needs (for ablations). ZOOM_DUMP=1 writes the
+//! images to target/zoom_eval, with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`),
+//! their confidences and each close-up's smoothed parallax of A (`.f32`: raw little-endian f32,
+//! row-major). ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and
+//! `<scene>_10.flo` instead (the pipeline's confidence is kept), so that a flow modified
+//! elsewhere can be scored in the same model.
 use closeup::align::RegisterMode;
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
@@ -62,7 +67,28 @@ fn main() -> anyhow::Result<()> {
             register: RegisterMode::Off,
             ..Default::default()
         };
-        let pair = r.prepare_pair(a, b, &options)?;
+        let mut pair = r.prepare_pair(a, b, &options)?;
+        let dump = std::env::var_os("ZOOM_DUMP").is_some();
+        let dump_dir = std::path::Path::new("target/zoom_eval");
+        if dump {
+            std::fs::create_dir_all(dump_dir)?;
+            let f = &pair.flow;
+            closeup::io::write_flo(dump_dir.join(format!("{name}_01.flo")), &f.forward)?;
+            closeup::io::write_flo(dump_dir.join(format!("{name}_10.flo")), &f.backward)?;
+            write_f32(
+                &dump_dir.join(format!("{name}_conf01.f32")),
+                &f.confidence_forward,
+            )?;
+            write_f32(
+                &dump_dir.join(format!("{name}_conf10.f32")),
+                &f.confidence_backward,
+            )?;
+        }
+        if let Some(dir) = std::env::var_os("ZOOM_FLO_DIR") {
+            let dir = std::path::Path::new(&dir);
+            pair.flow.forward = closeup::io::read_flo(dir.join(format!("{name}_01.flo")))?;
+            pair.flow.backward = closeup::io::read_flo(dir.join(format!("{name}_10.flo")))?;
+        }
         let flow = &pair.flow;
         let flow_s = started.elapsed().as_secs_f64();
         let mut sums = [0.0f64; 3];
@@ -104,9 +130,8 @@ fn main() -> anyhow::Result<()> {
                 z.s, z.cx, z.cy, row[0], row[1], row[2], est.parallax_centre, gt.parallax_centre,
                 est.thresholds.len() + 1, gt.thresholds.len() + 1, est.clamped_pixels, gt.clamped_pixels, est_s
             );
-            if std::env::var_os("ZOOM_DUMP").is_some() {
-                let d = std::path::Path::new("target/zoom_eval");
-                std::fs::create_dir_all(d)?;
+            if dump {
+                let d = dump_dir;
                 let tag = format!("{name}_{}_{}_{}", z.s, z.cx, z.cy);
                 closeup::io::write_png(d.join(format!("{tag}_est.png")), &est.image)?;
                 closeup::io::write_png(d.join(format!("{tag}_gt.png")), &gt.image)?;
@@ -114,6 +139,8 @@ fn main() -> anyhow::Result<()> {
                 closeup::io::write_png(d.join(format!("{tag}_simple.png")), &simple)?;
                 closeup::io::write_png(d.join(format!("{tag}_overlay.png")), &est.overlay)?;
                 closeup::io::write_mask_png(d.join(format!("{tag}_mask.png")), &est.mask)?;
+                write_f32(&d.join(format!("{tag}_est_parallax.f32")), &est.parallax)?;
+                write_f32(&d.join(format!("{tag}_gt_parallax.f32")), &gt.parallax)?;
             }
             for k in 0..3 {
                 sums[k] += row[k];
@@ -137,4 +164,9 @@ fn main() -> anyhow::Result<()> {
         all[2] / k
     );
     Ok(())
+}
+
+fn write_f32(path: &std::path::Path, values: &[f32]) -> std::io::Result<()> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(path, bytes)
 }
