@@ -4,6 +4,10 @@
 // edge, and the pixels the closing added take their layer's parallax, not their own. Members
 // count by their flow's forward–backward confidence, so a layer's value comes from where its
 // flow was found consistently (edges, texture) rather than from where it was guessed.
+// Two sums: over the members whose parallax lies within the depth test's tolerance of the
+// pixel's own (`agree_tolerance`), and over all members. A layer can hold several surfaces (a
+// pole and the wire crossing it, whose parallax the thresholds did not split): the first keeps
+// them apart, the second is the layer's mean for a pixel that agrees with too few of them.
 #import zoom_params
 
 @group(0) @binding(0) var<uniform> params: ZoomPassParams;
@@ -12,7 +16,9 @@
 @group(0) @binding(3) var<storage, read> labels_closed: array<u32>;
 @group(0) @binding(4) var<storage, read> conf_ab: array<f32>;
 @group(0) @binding(5) var<storage, read> conf_ba: array<f32>;
-@group(0) @binding(6) var<storage, read_write> partial: array<vec2<f32>>;
+// Per pixel: (Σ w·p, Σ w) over the members whose parallax agrees with the pixel's own (none for a
+// pixel the closing added: it has no parallax of its layer), then over all members.
+@group(0) @binding(6) var<storage, read_write> partial: array<vec4<f32>>;
 
 // Keeps a layer whose flow is all low-confidence usable (keep in sync with
 // `zoom::cpu_smoothed_parallax`).
@@ -27,8 +33,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let base = id.z * w * h + id.y * w;
     let own = labels_closed[base + id.x];
+    let has_ref = labels_raw[base + id.x] == own;
+    let ref_p = parallax[base + id.x];
+    let tol = agree_tolerance(ref_p, params);
     let r = i32(params.radius);
-    var acc = vec2<f32>(0.0);
+    var near = vec2<f32>(0.0);
+    var all = vec2<f32>(0.0);
     for (var d = -r; d <= r; d++) {
         let x = i32(id.x) + d;
         if x < 0 || x >= i32(w) {
@@ -38,8 +48,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if labels_closed[j] == own && labels_raw[j] == own {
             let i = id.y * w + u32(x);
             let c = select(conf_ba[i], conf_ab[i], id.z == 0u);
-            acc += max(c, CONF_FLOOR) * vec2<f32>(parallax[j], 1.0);
+            let v = max(c, CONF_FLOOR) * vec2<f32>(parallax[j], 1.0);
+            all += v;
+            if has_ref && abs(parallax[j] - ref_p) <= tol {
+                near += v;
+            }
         }
     }
-    partial[base + id.x] = acc;
+    partial[base + id.x] = vec4<f32>(near, all);
 }

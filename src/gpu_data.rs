@@ -289,8 +289,10 @@ pub struct ZoomPassParams {
     pub parallax_c: f32,
     pub m_max: f32,
     pub m_min: f32,
-    pub _pad2: f32,
-    pub _pad3: f32,
+    /// The within-layer smoothing averages only parallax within max(agree_abs, agree_rel ·
+    /// |parallax|) of the pixel's own: the views' depth-test tolerance, one surface to both.
+    pub agree_abs: f32,
+    pub agree_rel: f32,
     pub _pad4: f32,
     /// Ascending layer thresholds (parallax, px), `thresholds_len` of them.
     pub thresholds: [[f32; 4]; 2],

@@ -124,7 +124,9 @@ const MIN_MEAN_GAIN_DB: f64 = 6.0;
 
 /// The GPU's layers, closing and region-guided smoothing of the parallax against
 /// `cpu_smoothed_parallax`, on estimated flow with its confidence (the smoothing's weights), so
-/// that the layers' edges are ragged and the weights vary.
+/// that the layers' edges are ragged and the weights vary. The depth test's tolerance is set
+/// below the flow's noise, so that the smoothing both keeps members out for disagreeing with a
+/// pixel and falls back to its layer's mean for pixels that agree with too few.
 #[test]
 fn gpu_smoothed_parallax_matches_reference() {
     let r = common::renderer();
@@ -136,6 +138,11 @@ fn gpu_smoothed_parallax_matches_reference() {
         smooth_radius: Some(4),
         ..ZoomParams::default()
     };
+    let view_params = ViewParams {
+        tolerance_px: 0.05,
+        tolerance_rel: 0.005,
+        ..ViewParams::default()
+    };
     let out = r
         .zoom_from_flow(
             a,
@@ -145,7 +152,7 @@ fn gpu_smoothed_parallax_matches_reference() {
             Some(&flow.confidence_forward),
             Some(&flow.confidence_backward),
             &params,
-            &ViewParams::default(),
+            &view_params,
         )
         .expect("close-up");
     assert!(
@@ -161,6 +168,7 @@ fn gpu_smoothed_parallax_matches_reference() {
         &out.thresholds,
         3,
         4,
+        [view_params.tolerance_px, view_params.tolerance_rel],
     );
     let n = out.parallax.len();
     let worst = out
@@ -187,6 +195,28 @@ fn gpu_smoothed_parallax_matches_reference() {
     assert!(
         moved > n / 100,
         "the smoothing moved only {moved} of {n} parallaxes"
+    );
+    // The agreement test did something: against the plain mean over each layer's members.
+    let plain = cpu_smoothed_parallax(
+        &flow.forward,
+        &flow.backward,
+        Some(&flow.confidence_forward),
+        Some(&flow.confidence_backward),
+        out.direction,
+        &out.thresholds,
+        3,
+        4,
+        [f32::INFINITY, 0.0],
+    );
+    let kept_apart = plain
+        .iter()
+        .zip(&reference)
+        .filter(|(p, q)| (**p - **q).abs() > 0.05)
+        .count();
+    assert!(
+        kept_apart > n / 100,
+        "the agreement test changed only {kept_apart} of {} parallaxes",
+        2 * n
     );
 }
 

@@ -30,8 +30,10 @@ struct ZoomPassParams {
     parallax_c: f32,
     m_max: f32,
     m_min: f32,
-    _pad2: f32,
-    _pad3: f32,
+    // The within-layer smoothing averages only parallax within max(agree_abs, agree_rel·|p|) of
+    // the pixel's own p: the views' depth-test tolerance, so one surface is one to both.
+    agree_abs: f32,
+    agree_rel: f32,
     _pad4: f32,
     // Ascending parallax thresholds between layers; label = how many lie below the parallax.
     thresholds: array<vec4<f32>, 2>,
@@ -49,4 +51,13 @@ fn parallax_bin(v: f32, lo: f32, hi: f32, bins: u32) -> u32 {
 
 fn threshold(k: u32, p: ZoomPassParams) -> f32 {
     return p.thresholds[k / 4u][k % 4u];
+}
+
+// A pixel whose parallax agrees with less than this share of its layer's weight around it is an
+// outlier of the layer and takes the layer's mean instead (keep in sync with `AGREE_SHARE` in
+// src/zoom/mod.rs).
+const AGREE_SHARE: f32 = 0.25;
+
+fn agree_tolerance(p: f32, params: ZoomPassParams) -> f32 {
+    return max(params.agree_abs, params.agree_rel * abs(p));
 }

@@ -6,11 +6,13 @@
 //! `m = 1 / (1 − n (1 − 1/s))`. Per source pixel of A (flow F_AB) and of B (flow F_BA), on the GPU:
 //! parallax along the baseline direction, depth layers by parallax thresholds, a closing of the
 //! layers (the area enclosed by a near object's edge joins it), parallax smoothed within layers
-//! and not across them, m clamped where the dolly would reach the surface, and the target
-//! `c + m (q − c)` with q the pixel's position in the view at t. The view passes then splat both
-//! images to those targets with their z-test, fuse them by t and fill the holes: first along the
-//! lines through c from the farther of the two surfaces that bound them there
-//! ([`RadialFill`]), then from the background side ([`ViewPasses::record_to_targets`]).
+//! and not across them (nor across two surfaces of one layer: only parallax within the depth
+//! test's tolerance of a pixel's own is averaged into it), m clamped where the dolly would reach
+//! the surface, and the target `c + m (q − c)` with q the pixel's position in the view at t. The
+//! view passes then splat both images to those targets with their z-test, fuse them by t and
+//! fill the holes: first along the lines through c from the farther of the two surfaces that
+//! bound them there ([`RadialFill`]), then from the background side
+//! ([`ViewPasses::record_to_targets`]).
 //!
 //! Three tiny reductions go through the host, each one small histogram read back once: the
 //! direction histogram (baseline direction and the largest |F|), the parallax histogram (layer
@@ -50,6 +52,10 @@ const VALLEY_DEPTH: f64 = 0.7;
 /// one, both its valleys would be shallow relative to it, and the deep valley it sits in (the
 /// boundary between its neighbours) would be lost (`layers` at 160×120 lost its post that way).
 const WIGGLE_FLOOR: f64 = 0.9;
+/// A pixel whose parallax agrees (within the depth test's tolerance) with less than this share of
+/// its layer's smoothing weight around it is an outlier of its layer and takes the mean of all of
+/// it (keep in sync with `AGREE_SHARE` in shaders/shared/zoom_params.wgsl).
+const AGREE_SHARE: f32 = 0.25;
 
 /// What to synthesise and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -410,6 +416,8 @@ impl Renderer {
             zoom: params.s,
             m_max: params.max_magnification.max(params.s),
             m_min: (1.0 / params.max_magnification).min(params.s),
+            agree_abs: view_params.tolerance_px,
+            agree_rel: view_params.tolerance_rel,
             ..Default::default()
         };
 
@@ -474,7 +482,7 @@ impl Renderer {
         let labels_raw = gpu.storage_buffer("zoom labels", 2 * n64 * 4);
         let labels_tmp = gpu.storage_buffer("zoom labels closing", 2 * n64 * 4);
         let labels_closed = gpu.storage_buffer("zoom labels closed", 2 * n64 * 4);
-        let partial = gpu.storage_buffer("zoom smoothing rows", 2 * n64 * 8);
+        let partial = gpu.storage_buffer("zoom smoothing rows", 2 * n64 * 16);
         let smoothed = gpu.storage_buffer("zoom smoothed parallax", 2 * n64 * 4);
         let centre_hist = gpu.storage_buffer("zoom centre histogram", PARALLAX_BINS as u64 * 4);
         let mut enc = encoder(gpu, "zoom layers");
@@ -546,6 +554,7 @@ impl Renderer {
                 fba,
                 &smoothed,
                 &centre_hist,
+                &labels_raw,
             ],
         );
         dispatch(
@@ -682,8 +691,11 @@ impl Renderer {
 /// zoom_smooth_columns) for A's and B's pixels: parallax along `direction` (B's from −F_BA),
 /// labels from `thresholds`, the closing of `closing_radius` (skipped without thresholds or
 /// radius), then the confidence-weighted mean over the `smooth_radius` window of the members of
-/// the pixel's closed layer whose raw label agrees, in the shaders' order of summation. Returns
-/// A's smoothed parallax followed by B's; `None` confidences count as 1, as the upload makes them.
+/// the pixel's closed layer whose raw label agrees and whose parallax lies within
+/// `max(agree[0], agree[1] · |p|)` of the pixel's own p (rows: of the member's row-centre pixel;
+/// see the shaders), or of all those members where the agreeing ones hold less than
+/// `AGREE_SHARE` of their weight, in the shaders' order of summation. Returns A's smoothed
+/// parallax followed by B's; `None` confidences count as 1, as the upload makes them.
 #[allow(clippy::too_many_arguments)]
 pub fn cpu_smoothed_parallax(
     flow_ab: &FlowField,
@@ -694,6 +706,7 @@ pub fn cpu_smoothed_parallax(
     thresholds: &[f32],
     closing_radius: u32,
     smooth_radius: u32,
+    agree: [f32; 2],
 ) -> Vec<f32> {
     // Keep in sync with CONF_FLOOR in shaders/zoom_smooth_rows.wgsl.
     const CONF_FLOOR: f32 = 0.01;
@@ -734,15 +747,20 @@ pub fn cpu_smoothed_parallax(
             }
         }
     }
+    let tolerance = |p: f32| agree[0].max(agree[1] * p.abs());
     let r = smooth_radius as i64;
-    let mut partial = vec![[0.0f32; 2]; 2 * n];
+    // Per pixel: the agreeing members' (Σ w·p, Σ w), then all members'.
+    let mut partial = vec![[0.0f32; 4]; 2 * n];
     for z in 0..2 {
         let conf = if z == 0 { conf_ab } else { conf_ba };
         for y in 0..h {
             let base = z * n + y * w;
             for x in 0..w as i64 {
-                let own = closed[base + x as usize];
-                let mut acc = [0.0f32; 2];
+                let i = base + x as usize;
+                let own = closed[i];
+                let has_ref = raw[i] == own;
+                let tol = tolerance(parallax[i]);
+                let mut acc = [0.0f32; 4];
                 for d in -r..=r {
                     let xx = x + d;
                     if xx < 0 || xx >= w as i64 {
@@ -752,11 +770,16 @@ pub fn cpu_smoothed_parallax(
                     if closed[j] == own && raw[j] == own {
                         let c = conf.map_or(1.0, |c| c[y * w + xx as usize]);
                         let wt = c.max(CONF_FLOOR);
-                        acc[0] += wt * parallax[j];
-                        acc[1] += wt;
+                        let v = [wt * parallax[j], wt];
+                        acc[2] += v[0];
+                        acc[3] += v[1];
+                        if has_ref && (parallax[j] - parallax[i]).abs() <= tol {
+                            acc[0] += v[0];
+                            acc[1] += v[1];
+                        }
                     }
                 }
-                partial[base + x as usize] = acc;
+                partial[i] = acc;
             }
         }
     }
@@ -766,7 +789,10 @@ pub fn cpu_smoothed_parallax(
             for x in 0..w {
                 let i = z * n + y as usize * w + x;
                 let own = closed[i];
-                let mut acc = [0.0f32; 2];
+                let has_ref = raw[i] == own;
+                let tol = tolerance(parallax[i]);
+                let mut near = [0.0f32; 2];
+                let mut all = [0.0f32; 2];
                 for d in -r..=r {
                     let yy = y + d;
                     if yy < 0 || yy >= h as i64 {
@@ -774,12 +800,20 @@ pub fn cpu_smoothed_parallax(
                     }
                     let j = z * n + yy as usize * w + x;
                     if closed[j] == own {
-                        acc[0] += partial[j][0];
-                        acc[1] += partial[j][1];
+                        all[0] += partial[j][2];
+                        all[1] += partial[j][3];
+                        if has_ref && raw[j] == own && (parallax[j] - parallax[i]).abs() <= tol {
+                            near[0] += partial[j][0];
+                            near[1] += partial[j][1];
+                        }
                     }
                 }
-                smoothed[i] = if acc[1] > 0.0 && smooth_radius > 0 {
-                    acc[0] / acc[1]
+                smoothed[i] = if smooth_radius == 0 {
+                    parallax[i]
+                } else if near[1] > 0.0 && near[1] >= AGREE_SHARE * all[1] {
+                    near[0] / near[1]
+                } else if all[1] > 0.0 {
+                    all[0] / all[1]
                 } else {
                     parallax[i]
                 };
@@ -874,6 +908,53 @@ mod tests {
         let d = direction_from_histogram(&counts).unwrap();
         assert!((d[0] + 1.0).abs() < 1e-3 && d[1].abs() < 0.03, "{d:?}");
         assert!(direction_from_histogram(&vec![0; DIR_BINS]).is_none());
+    }
+
+    /// A pole (parallax 10) and a wire crossing it (13) in one layer over the background (2): the
+    /// smoothing keeps each at its own parallax right up to the crossing, and a lone pixel of
+    /// the pole that disagrees with all of its layer takes the layer's mean.
+    #[test]
+    fn smoothing_keeps_the_surfaces_of_one_layer_apart() {
+        let (w, h) = (48usize, 48usize);
+        let parallax_at = |x: usize, y: usize| -> f32 {
+            if (30..32).contains(&y) {
+                13.0
+            } else if (20..23).contains(&x) {
+                if (x, y) == (21, 10) {
+                    25.0
+                } else {
+                    10.0
+                }
+            } else {
+                2.0
+            }
+        };
+        let mut ab = FlowField::zeros(w as u32, h as u32);
+        let mut ba = FlowField::zeros(w as u32, h as u32);
+        for y in 0..h {
+            for x in 0..w {
+                // Direction (−1, 0): A→B flow points left by the parallax, B→A right.
+                ab.vectors[y * w + x] = [-parallax_at(x, y), 0.0];
+                ba.vectors[y * w + x] = [parallax_at(x, y), 0.0];
+            }
+        }
+        let smooth = |agree: [f32; 2]| {
+            cpu_smoothed_parallax(&ab, &ba, None, None, [-1.0, 0.0], &[6.0], 0, 6, agree)
+        };
+        let views = ViewParams::default();
+        let kept = smooth([views.tolerance_px, views.tolerance_rel]);
+        // The pole 2 rows above the wire, the wire where it crosses the pole, A's and B's.
+        for z in 0..2 {
+            let at = |x: usize, y: usize| kept[z * w * h + y * w + x];
+            assert!((at(21, 28) - 10.0).abs() < 1e-4, "pole {}", at(21, 28));
+            assert!((at(21, 30) - 13.0).abs() < 1e-4, "wire {}", at(21, 30));
+            let lone = at(21, 10);
+            assert!((lone - 10.0).abs() < 0.5, "lone pixel {lone}");
+        }
+        // Without the agreement test the two mix near the crossing.
+        let mixed = smooth([f32::INFINITY, 0.0]);
+        assert!(mixed[28 * w + 21] > 10.5, "{}", mixed[28 * w + 21]);
+        assert!(mixed[30 * w + 21] < 12.5, "{}", mixed[30 * w + 21]);
     }
 
     #[test]
