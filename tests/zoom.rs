@@ -159,17 +159,20 @@ fn gpu_smoothed_parallax_matches_reference() {
         !out.thresholds.is_empty(),
         "layers has several depth layers"
     );
-    let reference = cpu_smoothed_parallax(
-        &flow.forward,
-        &flow.backward,
-        Some(&flow.confidence_forward),
-        Some(&flow.confidence_backward),
-        out.direction,
-        &out.thresholds,
-        3,
-        4,
-        [view_params.tolerance_px, view_params.tolerance_rel],
-    );
+    let smoothed_with = |agree: [f32; 2]| {
+        cpu_smoothed_parallax(
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            out.direction,
+            &out.thresholds,
+            3,
+            4,
+            agree,
+        )
+    };
+    let reference = smoothed_with([view_params.tolerance_px, view_params.tolerance_rel]);
     let n = out.parallax.len();
     let worst = out
         .parallax
@@ -197,17 +200,7 @@ fn gpu_smoothed_parallax_matches_reference() {
         "the smoothing moved only {moved} of {n} parallaxes"
     );
     // The agreement test did something: against the plain mean over each layer's members.
-    let plain = cpu_smoothed_parallax(
-        &flow.forward,
-        &flow.backward,
-        Some(&flow.confidence_forward),
-        Some(&flow.confidence_backward),
-        out.direction,
-        &out.thresholds,
-        3,
-        4,
-        [f32::INFINITY, 0.0],
-    );
+    let plain = smoothed_with([f32::INFINITY, 0.0]);
     let kept_apart = plain
         .iter()
         .zip(&reference)
