@@ -44,7 +44,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if labels_closed[j] == own {
             let s = partial[j];
             all += s.zw;
-            if has_ref && labels_raw[j] == own && abs(parallax[j] - ref_p) <= tol {
+            // A row pixel the closing added has no agreeing sums (zero), whatever its parallax.
+            if has_ref && abs(parallax[j] - ref_p) <= tol {
                 near += s.xy;
             }
         }

@@ -802,7 +802,8 @@ pub fn cpu_smoothed_parallax(
                     if closed[j] == own {
                         all[0] += partial[j][2];
                         all[1] += partial[j][3];
-                        if has_ref && raw[j] == own && (parallax[j] - parallax[i]).abs() <= tol {
+                        // A row pixel the closing added has no agreeing sums (zero).
+                        if has_ref && (parallax[j] - parallax[i]).abs() <= tol {
                             near[0] += partial[j][0];
                             near[1] += partial[j][1];
                         }
