@@ -42,7 +42,8 @@ pub const MAX_BINDING_BYTES_PER_PIXEL: u64 = 16;
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewParams {
     /// A splat joins the surface that won a pixel when its parallax is within
-    /// `max(tolerance_px, tolerance_rel · winner's parallax)` behind it.
+    /// `max(tolerance_px, tolerance_rel · winner's parallax)` behind it. The close-up's
+    /// within-layer smoothing tells surfaces apart by the same tolerance.
     pub tolerance_px: f32,
     pub tolerance_rel: f32,
     /// Smallest bilinear weight with which a splat enters the depth test (it may still add its

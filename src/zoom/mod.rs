@@ -692,10 +692,12 @@ impl Renderer {
 /// labels from `thresholds`, the closing of `closing_radius` (skipped without thresholds or
 /// radius), then the confidence-weighted mean over the `smooth_radius` window of the members of
 /// the pixel's closed layer whose raw label agrees and whose parallax lies within
-/// `max(agree[0], agree[1] · |p|)` of the pixel's own p (rows: of the member's row-centre pixel;
-/// see the shaders), or of all those members where the agreeing ones hold less than
-/// `AGREE_SHARE` of their weight, in the shaders' order of summation. Returns A's smoothed
-/// parallax followed by B's; `None` confidences count as 1, as the upload makes them.
+/// `max(agree[0], agree[1] · |p|)` of the pixel's own p, or of all those members where the
+/// agreeing ones hold less than `AGREE_SHARE` of their weight. Agreement is tested as the two
+/// separable passes test it: the row pass sums the members that agree with each row pixel, the
+/// column pass the row sums of the row pixels that agree with the pixel. In the shaders' order
+/// of summation. Returns A's smoothed parallax followed by B's; `None` confidences count as 1,
+/// as the upload makes them.
 #[allow(clippy::too_many_arguments)]
 pub fn cpu_smoothed_parallax(
     flow_ab: &FlowField,
