@@ -8,6 +8,7 @@
 // neighbour moved with the far side would fail the forward-backward check and be filled
 // with the far side's motion). Where several cells match, the smallest flow wins, as in the
 // sweeps. Every other pixel keeps its own. One invocation per cell.
+#import common
 #import flat_params
 
 @group(0) @binding(0) var<uniform> params: FlatParams;
@@ -18,24 +19,18 @@
 
 const NEIGHBOURS: u32 = 8u;
 
-// Whether the pixel and its four neighbours inside the image all have luma `l`.
+// Whether the pixel and its four neighbours all have luma `l` (a neighbour outside the image
+// clamps to the pixel itself).
 fn interior_of(x: u32, y: u32, l: f32) -> bool {
     let w = params.width;
-    let i = y * w + x;
-    var same = luma[i] == l;
-    if x > 0u {
-        same = same && luma[i - 1u] == l;
-    }
-    if x + 1u < w {
-        same = same && luma[i + 1u] == l;
-    }
-    if y > 0u {
-        same = same && luma[i - w] == l;
-    }
-    if y + 1u < params.height {
-        same = same && luma[i + w] == l;
-    }
-    return same;
+    let h = params.height;
+    let xi = i32(x);
+    let yi = i32(y);
+    return luma[y * w + x] == l
+        && luma[clamp_xy(xi - 1, yi, w, h)] == l
+        && luma[clamp_xy(xi + 1, yi, w, h)] == l
+        && luma[clamp_xy(xi, yi - 1, w, h)] == l
+        && luma[clamp_xy(xi, yi + 1, w, h)] == l;
 }
 
 @compute @workgroup_size(8, 8)

@@ -481,13 +481,14 @@ pub fn cpu_flat_prior(luma: &[f32], w: u32, h: u32, flow: &[[f32; 2]]) -> Vec<[f
             sweep(&mut (0..ch).rev().map(column), &mut state);
         }
     }
-    // The pixel and its four neighbours inside the image all have luma `l`.
+    // The pixel and its four neighbours all have luma `l` (a neighbour outside the image clamps
+    // to the pixel itself).
     let interior_of = |x: u32, y: u32, l: f32| {
+        let (xi, yi) = (x as i64, y as i64);
         luma[at(x, y)] == l
-            && (x == 0 || luma[at(x - 1, y)] == l)
-            && (x + 1 == w || luma[at(x + 1, y)] == l)
-            && (y == 0 || luma[at(x, y - 1)] == l)
-            && (y + 1 == h || luma[at(x, y + 1)] == l)
+            && [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                .iter()
+                .all(|&(dx, dy)| self::at(luma, w, h, xi + dx, yi + dy) == l)
     };
     // The reached flat cells one and two cells away along −x, +x, −y, +y, in the GPU's order.
     const OFFSETS: [(i64, i64); 8] = [
