@@ -2,10 +2,11 @@
 //! magnification of the true view at t, of the close-up from estimated flow and from the exact
 //! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`;
 //! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
-//! smallest share of the pixels a parallax layer needs (for ablations). ZOOM_DUMP=1 writes the
-//! images to target/zoom_eval, with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`),
-//! their confidences and each close-up's smoothed parallax of A (`.f32`: raw little-endian f32,
-//! row-major). ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and
+//! smallest share of the pixels a parallax layer needs (for ablations). ZOOM_THRESHOLDS=1 prints
+//! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
+//! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`), their confidences and each
+//! close-up's smoothed parallax of A (`.f32`: raw little-endian f32, row-major).
+//! ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and
 //! `<scene>_10.flo` instead (the pipeline's confidence is kept), so that a flow modified
 //! elsewhere can be scored in the same model.
 use closeup::align::RegisterMode;
@@ -130,6 +131,9 @@ fn main() -> anyhow::Result<()> {
                 z.s, z.cx, z.cy, row[0], row[1], row[2], est.parallax_centre, gt.parallax_centre,
                 est.thresholds.len() + 1, gt.thresholds.len() + 1, est.clamped_pixels, gt.clamped_pixels, est_s
             );
+            if std::env::var_os("ZOOM_THRESHOLDS").is_some() {
+                println!("  thresholds est {:?} gt {:?}", est.thresholds, gt.thresholds);
+            }
             if dump {
                 let d = dump_dir;
                 let tag = format!("{name}_{}_{}_{}", z.s, z.cx, z.cy);
