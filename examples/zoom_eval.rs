@@ -19,10 +19,15 @@ use closeup::{GpuOptions, Renderer};
 
 fn main() -> anyhow::Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let (w, h) = if args.first().is_some_and(|a| a.contains('x')) {
-        closeup::io::parse_size(&args.remove(0)).map_err(anyhow::Error::msg)?
-    } else {
-        (640, 480)
+    // A leading size is one that parses as WxH: a scene name or folder may hold an 'x' too
+    // (`exposure`).
+    let size = args.first().and_then(|a| closeup::io::parse_size(a).ok());
+    let (w, h) = match size {
+        Some(size) => {
+            args.remove(0);
+            size
+        }
+        None => (640, 480),
     };
     let names: Vec<String> = if args.is_empty() {
         closeup::scene::scene_names()
@@ -132,7 +137,10 @@ fn main() -> anyhow::Result<()> {
                 est.thresholds.len() + 1, gt.thresholds.len() + 1, est.clamped_pixels, gt.clamped_pixels, est_s
             );
             if std::env::var_os("ZOOM_THRESHOLDS").is_some() {
-                println!("  thresholds est {:?} gt {:?}", est.thresholds, gt.thresholds);
+                println!(
+                    "  thresholds est {:?} gt {:?}",
+                    est.thresholds, gt.thresholds
+                );
             }
             if dump {
                 let d = dump_dir;
