@@ -41,6 +41,7 @@ fn main() -> anyhow::Result<()> {
     let r = Renderer::new(&GpuOptions {
         adapter: Some("llvmpipe".into()),
         pipeline_cache: true,
+        max_storage_binding_bytes: None,
     })?;
     let vp = ViewParams::default();
     let mut all = [0.0f64; 3];
@@ -109,6 +110,10 @@ fn main() -> anyhow::Result<()> {
                     .ok()
                     .and_then(|v| v.parse().ok())
                     .unwrap_or(ZoomParams::default().min_layer_fraction),
+                fit_ridge: std::env::var("ZOOM_RIDGE")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(ZoomParams::default().fit_ridge),
                 ..Default::default()
             };
             let mid = data.view_at(z.t).expect("view at t");

@@ -274,7 +274,8 @@ pub struct ZoomPassParams {
     pub op: u32,
     pub radius: u32,
     pub thresholds_len: u32,
-    pub _pad0: u32,
+    /// The smoothing's plane: 0 A's pixels, 1 B's.
+    pub plane: u32,
     pub _pad1: u32,
     pub scale_a: f32,
     pub scale_b: f32,
@@ -293,7 +294,8 @@ pub struct ZoomPassParams {
     /// |parallax|) of the pixel's own: the views' depth-test tolerance, one surface to both.
     pub agree_abs: f32,
     pub agree_rel: f32,
-    pub _pad4: f32,
+    /// Ridge on the slopes of the within-layer plane fit; negative: the members' mean instead.
+    pub fit_ridge: f32,
     /// Ascending layer thresholds (parallax, px), `thresholds_len` of them.
     pub thresholds: [[f32; 4]; 2],
 }

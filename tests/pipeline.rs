@@ -142,3 +142,36 @@ fn a_cut_to_a_shot_of_the_same_colours_is_detected_and_motion_is_not() {
         assert_eq!(out.frames.len(), if cut { 0 } else { 1 }, "{name}");
     }
 }
+
+/// Every pass of the close-up and of the views, flow included, binds at most 16 bytes a pixel,
+/// as the size check assumes: on an adapter whose storage binding limit is 16 bytes a pixel
+/// of the frame, both run, and a frame one row taller fails the size check with one line
+/// instead of a binding error. (A close-up bound both views' row sums of the smoothing, 32
+/// bytes a pixel, in one buffer: at 3840×2160 lavapipe refused it.)
+#[test]
+fn the_passes_bind_no_more_than_the_size_check_allows() {
+    let (w, h) = (320u32, 240u32);
+    let r = common::renderer_with_binding_limit(w as u64 * h as u64 * 16);
+    let scene = closeup::scene::render_scene("layers", w, h).unwrap();
+    let (a, b) = (&scene.views[0], scene.views.last().unwrap());
+    let options = PipelineOptions::default();
+    let zoom = closeup::zoom::ZoomParams::default();
+    let out = r
+        .synthesize_closeup(a, b, &zoom, &options)
+        .unwrap_or_else(|e| panic!("close-up at the limit: {e}"));
+    assert!(out.image.pixels.iter().flatten().all(|v| v.is_finite()));
+    let pair = r.prepare_pair(a, b, &options).unwrap();
+    r.views_of_pair(&pair, &[0.5], &options)
+        .unwrap_or_else(|e| panic!("views at the limit: {e}"));
+
+    let taller = closeup::scene::render_scene("layers", w, h + 1).unwrap();
+    let (a, b) = (&taller.views[0], taller.views.last().unwrap());
+    let err = r
+        .synthesize_closeup(a, b, &zoom, &options)
+        .expect_err("a frame beyond the limit")
+        .to_string();
+    assert!(
+        err.contains("binding limit") && !err.contains('\n'),
+        "one line naming the limit: {err}"
+    );
+}

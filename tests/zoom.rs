@@ -170,6 +170,7 @@ fn gpu_smoothed_parallax_matches_reference() {
             3,
             4,
             agree,
+            params.fit_ridge,
         )
     };
     let reference = smoothed_with([view_params.tolerance_px, view_params.tolerance_rel]);

@@ -10,7 +10,8 @@ struct ZoomPassParams {
     // Half-width of the closing or smoothing window (px).
     radius: u32,
     thresholds_len: u32,
-    _pad0: u32,
+    // The smoothing's plane: 0 A's pixels, 1 B's.
+    plane: u32,
     _pad1: u32,
     // A's pixels sit at p + scale_a·F_AB(p) in the view at t, B's at p + scale_b·F_BA(p).
     scale_a: f32,
@@ -34,7 +35,8 @@ struct ZoomPassParams {
     // the pixel's own p: the views' depth-test tolerance, so one surface is one to both.
     agree_abs: f32,
     agree_rel: f32,
-    _pad4: f32,
+    // Ridge on the slopes of the within-layer plane fit; negative: the members' mean instead.
+    fit_ridge: f32,
     // Ascending parallax thresholds between layers; label = how many lie below the parallax.
     thresholds: array<vec4<f32>, 2>,
 }

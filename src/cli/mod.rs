@@ -93,6 +93,7 @@ impl GlobalArgs {
         Ok(closeup::Renderer::new(&closeup::GpuOptions {
             adapter: self.adapter.clone(),
             pipeline_cache: true,
+            max_storage_binding_bytes: None,
         })?)
     }
 }

@@ -47,6 +47,9 @@ pub struct GpuOptions {
     pub adapter: Option<String>,
     /// Persist compiled pipelines between runs where the adapter supports it.
     pub pipeline_cache: bool,
+    /// Caps the storage binding limit below the adapter's: the tests play an adapter with a
+    /// small limit this way, to check that no pass binds more than its size check allows.
+    pub max_storage_binding_bytes: Option<u64>,
 }
 
 /// What we report about the adapter (`closeup info`).
@@ -161,7 +164,11 @@ impl Gpu {
             | wgpu::Features::TIMESTAMP_QUERY_INSIDE_ENCODERS
             | wgpu::Features::PIPELINE_CACHE;
         let features = adapter.features() & wanted_features;
-        let limits = adapter.limits();
+        let mut limits = adapter.limits();
+        if let Some(cap) = options.max_storage_binding_bytes {
+            limits.max_storage_buffer_binding_size =
+                limits.max_storage_buffer_binding_size.min(cap);
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("closeup"),
             required_features: features,

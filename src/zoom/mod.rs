@@ -80,6 +80,9 @@ pub struct ZoomParams {
     pub max_magnification: f32,
     /// Smallest fraction of the pixels a parallax layer must hold to get its own threshold.
     pub min_layer_fraction: f32,
+    /// Ridge on the slopes of the within-layer plane fit (offsets over the radius, per unit of
+    /// weight); negative: the members' mean instead of a plane.
+    pub fit_ridge: f32,
     /// Fill the holes the zoom opens along the lines through the centre first
     /// ([`RadialFill`]); `false`: the background-biased push-pull alone, as in the views.
     pub radial_fill: bool,
@@ -96,6 +99,7 @@ impl Default for ZoomParams {
             centre_radius: None,
             max_magnification: 8.0,
             min_layer_fraction: 0.01,
+            fit_ridge: 0.05,
             radial_fill: true,
         }
     }
@@ -482,7 +486,9 @@ impl Renderer {
         let labels_raw = gpu.storage_buffer("zoom labels", 2 * n64 * 4);
         let labels_tmp = gpu.storage_buffer("zoom labels closing", 2 * n64 * 4);
         let labels_closed = gpu.storage_buffer("zoom labels closed", 2 * n64 * 4);
-        let partial = gpu.storage_buffer("zoom smoothing rows", 2 * n64 * 16);
+        // One plane's row sums: A's and B's pixels are smoothed one after the other.
+        let partial_near = gpu.storage_buffer("zoom smoothing rows", n64 * 16);
+        let partial_fit = gpu.storage_buffer("zoom smoothing rows fit", n64 * 16);
         let smoothed = gpu.storage_buffer("zoom smoothed parallax", 2 * n64 * 4);
         let centre_hist = gpu.storage_buffer("zoom centre histogram", PARALLAX_BINS as u64 * 4);
         let mut enc = encoder(gpu, "zoom layers");
@@ -517,53 +523,59 @@ impl Renderer {
         } else {
             enc.copy_buffer_to_buffer(&labels_raw, 0, &labels_closed, 0, 2 * n64 * 4);
         }
-        let smooth = ZoomPassParams {
-            radius: smooth_radius,
-            ..base
-        };
-        let u = gpu.uniform_buffer("zoom smoothing params", &smooth);
-        let bind = gpu.bind_buffers(
-            "zoom_smooth_rows",
-            &zp.smooth_rows,
-            &[
-                &u,
-                &parallax,
-                &labels_raw,
-                &labels_closed,
-                cab,
-                cba,
-                &partial,
-            ],
-        );
-        dispatch(
-            &mut enc,
-            "zoom_smooth_rows",
-            &zp.smooth_rows,
-            &bind,
-            (w, h, 2),
-        );
-        let bind = gpu.bind_buffers(
-            "zoom_smooth_columns",
-            &zp.smooth_columns,
-            &[
-                &u,
-                &parallax,
-                &labels_closed,
-                &partial,
-                fab,
-                fba,
-                &smoothed,
-                &centre_hist,
-                &labels_raw,
-            ],
-        );
-        dispatch(
-            &mut enc,
-            "zoom_smooth_columns",
-            &zp.smooth_columns,
-            &bind,
-            (w, h, 2),
-        );
+        for plane in 0..2 {
+            let smooth = ZoomPassParams {
+                radius: smooth_radius,
+                fit_ridge: params.fit_ridge,
+                plane,
+                ..base
+            };
+            let u = gpu.uniform_buffer("zoom smoothing params", &smooth);
+            let bind = gpu.bind_buffers(
+                "zoom_smooth_rows",
+                &zp.smooth_rows,
+                &[
+                    &u,
+                    &parallax,
+                    &labels_raw,
+                    &labels_closed,
+                    cab,
+                    cba,
+                    &partial_near,
+                    &partial_fit,
+                ],
+            );
+            dispatch(
+                &mut enc,
+                "zoom_smooth_rows",
+                &zp.smooth_rows,
+                &bind,
+                (w, h, 1),
+            );
+            let bind = gpu.bind_buffers(
+                "zoom_smooth_columns",
+                &zp.smooth_columns,
+                &[
+                    &u,
+                    &parallax,
+                    &labels_closed,
+                    &partial_near,
+                    fab,
+                    fba,
+                    &smoothed,
+                    &centre_hist,
+                    &labels_raw,
+                    &partial_fit,
+                ],
+            );
+            dispatch(
+                &mut enc,
+                "zoom_smooth_columns",
+                &zp.smooth_columns,
+                &bind,
+                (w, h, 1),
+            );
+        }
         gpu.queue.submit([enc.finish()]);
         let centre_counts: Vec<u32> = gpu.read_buffer(&centre_hist)?;
         let parallax_centre = if moving {
@@ -690,10 +702,12 @@ impl Renderer {
 /// (shaders/zoom_parallax, zoom_layers, zoom_layer_closing, zoom_smooth_rows and
 /// zoom_smooth_columns) for A's and B's pixels: parallax along `direction` (B's from −F_BA),
 /// labels from `thresholds`, the closing of `closing_radius` (skipped without thresholds or
-/// radius), then the confidence-weighted mean over the `smooth_radius` window of the members of
-/// the pixel's closed layer whose raw label agrees and whose parallax lies within
-/// `max(agree[0], agree[1] · |p|)` of the pixel's own p, or of all those members where the
-/// agreeing ones hold less than `AGREE_SHARE` of their weight. Agreement is tested as the two
+/// radius), then over the `smooth_radius` window the members of the pixel's closed layer whose
+/// raw label agrees and whose parallax lies within `max(agree[0], agree[1] · |p|)` of the
+/// pixel's own p: their confidence-weighted plane fit (`plane_at_pixel` with `fit_ridge`, kept
+/// within that tolerance of their mean) or, for a negative `fit_ridge`, their mean. Where the
+/// agreeing ones hold less than `AGREE_SHARE` of the weight of the layer's members, the mean of
+/// all of those. Agreement is tested as the two
 /// separable passes test it: the row pass sums the members that agree with each row pixel, the
 /// column pass the row sums of the row pixels that agree with the pixel. In the shaders' order
 /// of summation. Returns A's smoothed parallax followed by B's; `None` confidences count as 1,
@@ -709,6 +723,7 @@ pub fn cpu_smoothed_parallax(
     closing_radius: u32,
     smooth_radius: u32,
     agree: [f32; 2],
+    fit_ridge: f32,
 ) -> Vec<f32> {
     // Keep in sync with CONF_FLOOR in shaders/zoom_smooth_rows.wgsl.
     const CONF_FLOOR: f32 = 0.01;
@@ -751,8 +766,11 @@ pub fn cpu_smoothed_parallax(
     }
     let tolerance = |p: f32| agree[0].max(agree[1] * p.abs());
     let r = smooth_radius as i64;
-    // Per pixel: the agreeing members' (Σ w·p, Σ w), then all members'.
-    let mut partial = vec![[0.0f32; 4]; 2 * n];
+    let inv_r = 1.0 / smooth_radius.max(1) as f32;
+    // Per pixel, as the row pass stores it, with q = p − the row pixel's own parallax: the
+    // agreeing members' (Σ w, Σ w·u, Σ w·u², Σ w·q), then (Σ w·q·u, all members' Σ w·p, all
+    // members' Σ w, the agreeing members' Σ w·q²).
+    let mut partial = vec![([0.0f32; 4], [0.0f32; 4]); 2 * n];
     for z in 0..2 {
         let conf = if z == 0 { conf_ab } else { conf_ba };
         for y in 0..h {
@@ -762,7 +780,7 @@ pub fn cpu_smoothed_parallax(
                 let own = closed[i];
                 let has_ref = raw[i] == own;
                 let tol = tolerance(parallax[i]);
-                let mut acc = [0.0f32; 4];
+                let (mut near, mut fit) = ([0.0f32; 4], [0.0f32; 4]);
                 for d in -r..=r {
                     let xx = x + d;
                     if xx < 0 || xx >= w as i64 {
@@ -772,16 +790,22 @@ pub fn cpu_smoothed_parallax(
                     if closed[j] == own && raw[j] == own {
                         let c = conf.map_or(1.0, |c| c[y * w + xx as usize]);
                         let wt = c.max(CONF_FLOOR);
-                        let v = [wt * parallax[j], wt];
-                        acc[2] += v[0];
-                        acc[3] += v[1];
-                        if has_ref && (parallax[j] - parallax[i]).abs() <= tol {
-                            acc[0] += v[0];
-                            acc[1] += v[1];
+                        let p = parallax[j];
+                        fit[1] += wt * p;
+                        fit[2] += wt;
+                        if has_ref && (p - parallax[i]).abs() <= tol {
+                            let u = d as f32 * inv_r;
+                            let q = p - parallax[i];
+                            near[0] += wt;
+                            near[1] += wt * u;
+                            near[2] += wt * u * u;
+                            near[3] += wt * q;
+                            fit[0] += wt * q * u;
+                            fit[3] += wt * q * q;
                         }
                     }
                 }
-                partial[i] = acc;
+                partial[i] = (near, fit);
             }
         }
     }
@@ -793,7 +817,11 @@ pub fn cpu_smoothed_parallax(
                 let own = closed[i];
                 let has_ref = raw[i] == own;
                 let tol = tolerance(parallax[i]);
-                let mut near = [0.0f32; 2];
+                // About the pixel's own parallax: (Σ w, Σ w·u, Σ w·u², Σ w·q), (Σ w·v, Σ w·v²,
+                // Σ w·u·v), (Σ w·q·u, Σ w·q·v, Σ w·q²).
+                let mut near = [0.0f32; 4];
+                let mut near_v = [0.0f32; 3];
+                let mut near_q = [0.0f32; 3];
                 let mut all = [0.0f32; 2];
                 for d in -r..=r {
                     let yy = y + d;
@@ -802,19 +830,41 @@ pub fn cpu_smoothed_parallax(
                     }
                     let j = z * n + yy as usize * w + x;
                     if closed[j] == own {
-                        all[0] += partial[j][2];
-                        all[1] += partial[j][3];
+                        let (s, f) = partial[j];
+                        all[0] += f[1];
+                        all[1] += f[2];
                         // A row pixel the closing added has no agreeing sums (zero).
                         if has_ref && (parallax[j] - parallax[i]).abs() <= tol {
-                            near[0] += partial[j][0];
-                            near[1] += partial[j][1];
+                            let v = d as f32 * inv_r;
+                            let shift = parallax[j] - parallax[i];
+                            let sq = s[3] + shift * s[0];
+                            near[0] += s[0];
+                            near[1] += s[1];
+                            near[2] += s[2];
+                            near[3] += sq;
+                            near_v[0] += v * s[0];
+                            near_v[1] += v * v * s[0];
+                            near_v[2] += v * s[1];
+                            near_q[0] += f[0] + shift * s[1];
+                            near_q[1] += v * sq;
+                            near_q[2] += f[3] + shift * (2.0 * s[3] + shift * s[0]);
                         }
                     }
                 }
                 smoothed[i] = if smooth_radius == 0 {
                     parallax[i]
-                } else if near[1] > 0.0 && near[1] >= AGREE_SHARE * all[1] {
-                    near[0] / near[1]
+                } else if near[0] > 0.0 && near[0] >= AGREE_SHARE * all[1] {
+                    let inv = 1.0 / near[0];
+                    let mean = near[3] * inv;
+                    let q = if fit_ridge >= 0.0 {
+                        let m = [near[1] * inv, near_v[0] * inv, mean];
+                        let second = [near[2] * inv, near_v[1] * inv, near_v[2] * inv];
+                        let cross = near_q.map(|c| c * inv);
+                        plane_at_pixel(m, second, cross, fit_ridge).clamp(mean - tol, mean + tol)
+                    } else {
+                        mean
+                    };
+                    parallax[i] + q
                 } else if all[1] > 0.0 {
                     all[0] / all[1]
                 } else {
@@ -824,6 +874,30 @@ pub fn cpu_smoothed_parallax(
         }
     }
     smoothed
+}
+
+/// The weighted least-squares plane q ≈ a + b·u + c·v through the members (q their parallax
+/// about the pixel's own), from their moments over Σ w: `m` the means of u, v and q, `second`
+/// those of u², v² and u·v, `cross` those of q·u, q·v and q²; `ridge` is added to the slopes'
+/// normal matrix. Returns the mean of q less the share of the plane's correction at the pixel
+/// that the plane's share of the members' variance supports (shaders/zoom_smooth_columns.wgsl's
+/// `plane_at_pixel`, in its order of operations).
+fn plane_at_pixel(m: [f32; 3], second: [f32; 3], cross: [f32; 3], ridge: f32) -> f32 {
+    let cuu = second[0] - m[0] * m[0] + ridge;
+    let cvv = second[1] - m[1] * m[1] + ridge;
+    let cuv = second[2] - m[0] * m[1];
+    let gu = cross[0] - m[2] * m[0];
+    let gv = cross[1] - m[2] * m[1];
+    let det = cuu * cvv - cuv * cuv;
+    let b = (cvv * gu - cuv * gv) / det;
+    let c = (cuu * gv - cuv * gu) / det;
+    let variance = cross[2] - m[2] * m[2];
+    let share = if variance > 0.0 {
+        ((b * gu + c * gv) / variance).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    m[2] - share * (b * m[0] + c * m[1])
 }
 
 fn zoom_row(method: &str, z: &crate::scene::ZoomMeta, img: &Image, truth: &Image) -> EvalRow {
@@ -913,6 +987,89 @@ mod tests {
         assert!(direction_from_histogram(&vec![0; DIR_BINS]).is_none());
     }
 
+    /// A slanted surface (parallax affine in x) whose flow is trusted on its left and doubted
+    /// on its right: the confidence-weighted mean leans towards the trusted side and misses
+    /// the slant's value at the pixel. The plane fit without a ridge finds it, and with the
+    /// default ridge (which shrinks the slopes) still removes more than half of the bias.
+    #[test]
+    fn the_plane_fit_follows_a_slant_under_uneven_weights() {
+        let (w, h) = (64usize, 24usize);
+        let truth = |x: usize| 8.0 + 0.1 * x as f32;
+        let mut ab = FlowField::zeros(w as u32, h as u32);
+        let mut ba = FlowField::zeros(w as u32, h as u32);
+        let mut conf = vec![0.0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                ab.vectors[y * w + x] = [-truth(x), 0.0];
+                ba.vectors[y * w + x] = [truth(x), 0.0];
+                conf[y * w + x] = if x < 32 { 1.0 } else { 0.1 };
+            }
+        }
+        let smooth = |ridge: f32| {
+            let c = Some(conf.as_slice());
+            cpu_smoothed_parallax(&ab, &ba, c, c, [-1.0, 0.0], &[], 0, 8, [2.0, 0.1], ridge)
+        };
+        let error_at = |p: &[f32], x: usize| (p[12 * w + x] - truth(x)).abs();
+        let (mean, fit) = (smooth(-1.0), smooth(ZoomParams::default().fit_ridge));
+        let exact = smooth(0.0);
+        for x in [30, 32, 34] {
+            assert!(
+                error_at(&mean, x) > 0.2,
+                "mean at {x}: {}",
+                error_at(&mean, x)
+            );
+            assert!(
+                error_at(&exact, x) < 1e-3,
+                "unridged fit at {x}: {}",
+                error_at(&exact, x)
+            );
+            assert!(
+                error_at(&fit, x) < 0.5 * error_at(&mean, x),
+                "fit at {x}: {} (mean {})",
+                error_at(&fit, x),
+                error_at(&mean, x)
+            );
+        }
+        // Where the weights are even, both are the slant's value.
+        assert!(error_at(&mean, 16) < 1e-3 && error_at(&fit, 16) < 1e-3);
+    }
+
+    /// A surface facing the camera (constant parallax) under noise of ±0.3 px and the same
+    /// uneven weights: the slopes a plane finds in the noise explain little of the members'
+    /// variance, so the fit stays about as close to the truth as the mean.
+    #[test]
+    fn the_plane_fit_keeps_the_mean_where_its_slopes_are_noise() {
+        let (w, h) = (64usize, 48usize);
+        let noise = |x: usize, y: usize| {
+            let k = (x as u32).wrapping_mul(73_856_093) ^ (y as u32).wrapping_mul(19_349_663);
+            (k.wrapping_mul(2_654_435_761) >> 22) as f32 / 1024.0 * 0.6 - 0.3
+        };
+        let mut ab = FlowField::zeros(w as u32, h as u32);
+        let mut ba = FlowField::zeros(w as u32, h as u32);
+        let mut conf = vec![0.0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                ab.vectors[y * w + x] = [-(12.0 + noise(x, y)), 0.0];
+                ba.vectors[y * w + x] = [12.0 + noise(x + 1000, y), 0.0];
+                conf[y * w + x] = if x < 32 { 1.0 } else { 0.1 };
+            }
+        }
+        let smooth = |ridge: f32| {
+            let c = Some(conf.as_slice());
+            cpu_smoothed_parallax(&ab, &ba, c, c, [-1.0, 0.0], &[], 0, 8, [2.0, 0.1], ridge)
+        };
+        let error = |p: &[f32]| p.iter().map(|v| (v - 12.0).abs()).sum::<f32>() / p.len() as f32;
+        let (mean, fit) = (
+            error(&smooth(-1.0)),
+            error(&smooth(ZoomParams::default().fit_ridge)),
+        );
+        assert!(mean < 0.1, "the mean's error {mean}");
+        assert!(
+            fit < 1.03 * mean,
+            "plane fit's error {fit}, the mean's {mean}"
+        );
+    }
+
     /// A pole (parallax 10) and a wire crossing it (13) in one layer over the background (2): the
     /// smoothing keeps each at its own parallax right up to the crossing, and a lone pixel of
     /// the pole that disagrees with all of its layer takes the layer's mean.
@@ -942,7 +1099,19 @@ mod tests {
             }
         }
         let smooth = |agree: [f32; 2]| {
-            cpu_smoothed_parallax(&ab, &ba, None, None, [-1.0, 0.0], &[6.0], 0, 6, agree)
+            let ridge = ZoomParams::default().fit_ridge;
+            cpu_smoothed_parallax(
+                &ab,
+                &ba,
+                None,
+                None,
+                [-1.0, 0.0],
+                &[6.0],
+                0,
+                6,
+                agree,
+                ridge,
+            )
         };
         let views = ViewParams::default();
         let kept = smooth([views.tolerance_px, views.tolerance_rel]);

@@ -27,6 +27,21 @@ pub fn bundled_frame(name: &str) -> closeup::Image {
     closeup::io::read_image(path).unwrap()
 }
 
+/// A renderer of its own on the test adapter whose storage binding limit is capped at
+/// `bytes`: an adapter smaller than lavapipe, to check what the passes bind against the size
+/// check they make.
+#[allow(dead_code)]
+pub fn renderer_with_binding_limit(bytes: u64) -> Renderer {
+    renderer();
+    let adapter = std::env::var("CLOSEUP_TEST_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
+    Renderer::new(&GpuOptions {
+        adapter: Some(adapter),
+        pipeline_cache: true,
+        max_storage_binding_bytes: Some(bytes),
+    })
+    .unwrap_or_else(|e| panic!("test GPU context with a {bytes}-byte binding limit: {e}"))
+}
+
 pub fn renderer() -> &'static Renderer {
     static RENDERER: OnceLock<Renderer> = OnceLock::new();
     RENDERER.get_or_init(|| {
@@ -38,6 +53,7 @@ pub fn renderer() -> &'static Renderer {
         let renderer = Renderer::new(&GpuOptions {
             adapter: Some(adapter),
             pipeline_cache: true,
+            max_storage_binding_bytes: None,
         })
         .unwrap_or_else(|e| panic!("test GPU context: {e}"));
         eprintln!("tests run on adapter: {}", renderer.gpu().info.name);
