@@ -52,7 +52,7 @@ fn main() -> anyhow::Result<()> {
     let renderer = Renderer::new(&GpuOptions {
         adapter: std::env::var("CLOSEUP_ADAPTER").ok(),
         pipeline_cache: true,
-        max_storage_binding_bytes: None,
+        max_buffer_bytes: None,
     })?;
     // Overrides for comparing settings without a rebuild.
     let mut params = FlowParams::default();

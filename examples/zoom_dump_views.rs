@@ -11,7 +11,7 @@ fn main() -> anyhow::Result<()> {
     let r = Renderer::new(&GpuOptions {
         adapter: Some("llvmpipe".into()),
         pipeline_cache: true,
-        max_storage_binding_bytes: None,
+        max_buffer_bytes: None,
     })?;
     let mut bytes = Vec::new();
     for name in ["layers", "moving"] {

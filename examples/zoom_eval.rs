@@ -41,7 +41,7 @@ fn main() -> anyhow::Result<()> {
     let r = Renderer::new(&GpuOptions {
         adapter: Some("llvmpipe".into()),
         pipeline_cache: true,
-        max_storage_binding_bytes: None,
+        max_buffer_bytes: None,
     })?;
     let vp = ViewParams::default();
     let mut all = [0.0f64; 3];

@@ -143,15 +143,16 @@ fn a_cut_to_a_shot_of_the_same_colours_is_detected_and_motion_is_not() {
     }
 }
 
-/// Every pass of the close-up and of the views, flow included, binds at most 16 bytes a pixel,
-/// as the size check assumes: on an adapter whose storage binding limit is 16 bytes a pixel
-/// of the frame, both run, and a frame one row taller fails the size check with one line
-/// instead of a binding error. (A close-up bound both views' row sums of the smoothing, 32
-/// bytes a pixel, in one buffer: at 3840×2160 lavapipe refused it.)
+/// Every pass of the close-up and of the views, flow included, binds and allocates at most 16
+/// bytes a pixel, as the size check assumes: on an adapter whose storage binding limit and
+/// largest buffer are 16 bytes a pixel of the frame, both run, and a frame one row taller
+/// fails the size check with one line instead of a GPU error. (A close-up bound both views'
+/// row sums of the smoothing, 32 bytes a pixel, in one buffer: at 3840×2160 lavapipe refused
+/// it. It also read its four images back through one buffer of 64 bytes a pixel.)
 #[test]
 fn the_passes_bind_no_more_than_the_size_check_allows() {
     let (w, h) = (320u32, 240u32);
-    let r = common::renderer_with_binding_limit(w as u64 * h as u64 * 16);
+    let r = common::renderer_with_buffer_limit(w as u64 * h as u64 * 16);
     let scene = closeup::scene::render_scene("layers", w, h).unwrap();
     let (a, b) = (&scene.views[0], scene.views.last().unwrap());
     let options = PipelineOptions::default();

@@ -93,7 +93,7 @@ impl GlobalArgs {
         Ok(closeup::Renderer::new(&closeup::GpuOptions {
             adapter: self.adapter.clone(),
             pipeline_cache: true,
-            max_storage_binding_bytes: None,
+            max_buffer_bytes: None,
         })?)
     }
 }

@@ -47,9 +47,10 @@ pub struct GpuOptions {
     pub adapter: Option<String>,
     /// Persist compiled pipelines between runs where the adapter supports it.
     pub pipeline_cache: bool,
-    /// Caps the storage binding limit below the adapter's: the tests play an adapter with a
-    /// small limit this way, to check that no pass binds more than its size check allows.
-    pub max_storage_binding_bytes: Option<u64>,
+    /// Caps the storage binding limit and the buffer size limit below the adapter's: the tests
+    /// play an adapter with small limits this way, to check that no pass binds or allocates
+    /// more than its size check allows.
+    pub max_buffer_bytes: Option<u64>,
 }
 
 /// What we report about the adapter (`closeup info`).
@@ -165,9 +166,10 @@ impl Gpu {
             | wgpu::Features::PIPELINE_CACHE;
         let features = adapter.features() & wanted_features;
         let mut limits = adapter.limits();
-        if let Some(cap) = options.max_storage_binding_bytes {
+        if let Some(cap) = options.max_buffer_bytes {
             limits.max_storage_buffer_binding_size =
                 limits.max_storage_buffer_binding_size.min(cap);
+            limits.max_buffer_size = limits.max_buffer_size.min(cap);
         }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("closeup"),

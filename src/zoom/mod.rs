@@ -366,14 +366,19 @@ pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> 
     out
 }
 
-fn to_images(data: Vec<[f32; 4]>, w: u32, h: u32) -> Vec<Image> {
-    data.chunks_exact(w as usize * h as usize)
-        .map(|px| Image {
-            width: w,
-            height: h,
-            pixels: px.to_vec(),
-        })
-        .collect()
+/// An image read back from a buffer of `w`·`h` RGBA pixels. Each output comes back on its own:
+/// one buffer of all four would be 64 bytes a pixel, past the largest buffer some adapters
+/// allow at sizes their binding limit admits.
+fn read_image(gpu: &Gpu, buffer: &wgpu::Buffer, w: u32, h: u32) -> Result<Image> {
+    let pixels: Vec<[f32; 4]> = gpu.read_buffer(buffer)?;
+    if pixels.len() != w as usize * h as usize {
+        return Err(Error::Invalid("zoom readback has the wrong size".into()));
+    }
+    Ok(Image {
+        width: w,
+        height: h,
+        pixels,
+    })
 }
 
 impl Renderer {
@@ -599,7 +604,6 @@ impl Renderer {
         let mask = gpu.storage_buffer("zoom mask", n64 * 4);
         let stats = gpu.storage_buffer("zoom clamp counts", 16);
         let bytes = n64 * 16;
-        let out = gpu.storage_buffer("zoom outputs", 4 * bytes);
         let mut enc = encoder(gpu, "zoom");
         let u = gpu.uniform_buffer("zoom_magnification params", &base);
         let bind = gpu.bind_buffers(
@@ -665,18 +669,15 @@ impl Renderer {
             &bind,
             (w, h, 1),
         );
-        for (k, buf) in [&closeup, &simple, &overlay, &view].into_iter().enumerate() {
-            enc.copy_buffer_to_buffer(buf, 0, &out, k as u64 * bytes, bytes);
-        }
         gpu.queue.submit([enc.finish()]);
-        let images = to_images(gpu.read_buffer(&out)?, w, h);
+        let image = read_image(gpu, &closeup, w, h)?;
+        let simple = read_image(gpu, &simple, w, h)?;
+        let overlay = read_image(gpu, &overlay, w, h)?;
+        let view = read_image(gpu, &view, w, h)?;
         let mask_values: Vec<f32> = gpu.read_buffer(&mask)?;
         let mut parallax_a: Vec<f32> = gpu.read_buffer(&smoothed)?;
         parallax_a.truncate(n);
         let clamp_counts: Vec<u32> = gpu.read_buffer(&stats)?;
-        let [image, simple, overlay, view]: [Image; 4] = images
-            .try_into()
-            .map_err(|_| Error::Invalid("zoom readback has the wrong size".into()))?;
         Ok(ZoomOutput {
             image,
             simple,

@@ -27,17 +27,17 @@ pub fn bundled_frame(name: &str) -> closeup::Image {
     closeup::io::read_image(path).unwrap()
 }
 
-/// A renderer of its own on the test adapter whose storage binding limit is capped at
-/// `bytes`: an adapter smaller than lavapipe, to check what the passes bind against the size
-/// check they make.
+/// A renderer of its own on the test adapter whose storage binding limit and largest buffer
+/// are capped at `bytes`: an adapter smaller than lavapipe, to check what the passes bind and
+/// allocate against the size check they make.
 #[allow(dead_code)]
-pub fn renderer_with_binding_limit(bytes: u64) -> Renderer {
+pub fn renderer_with_buffer_limit(bytes: u64) -> Renderer {
     renderer();
     let adapter = std::env::var("CLOSEUP_TEST_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
     Renderer::new(&GpuOptions {
         adapter: Some(adapter),
         pipeline_cache: true,
-        max_storage_binding_bytes: Some(bytes),
+        max_buffer_bytes: Some(bytes),
     })
     .unwrap_or_else(|e| panic!("test GPU context with a {bytes}-byte binding limit: {e}"))
 }
@@ -53,7 +53,7 @@ pub fn renderer() -> &'static Renderer {
         let renderer = Renderer::new(&GpuOptions {
             adapter: Some(adapter),
             pipeline_cache: true,
-            max_storage_binding_bytes: None,
+            max_buffer_bytes: None,
         })
         .unwrap_or_else(|e| panic!("test GPU context: {e}"));
         eprintln!("tests run on adapter: {}", renderer.gpu().info.name);
