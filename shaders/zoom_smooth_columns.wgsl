@@ -35,6 +35,10 @@ fn plane_at_pixel(m: vec3<f32>, second: vec3<f32>, cross: vec3<f32>, ridge: f32)
     let gu = cross.x - m.z * m.x;
     let gv = cross.y - m.z * m.y;
     let det = cuu * cvv - cuv * cuv;
+    // Only without a ridge: members along a line leave the slope across it undetermined.
+    if !(det > 0.0) {
+        return m.z;
+    }
     let b = (cvv * gu - cuv * gv) / det;
     let c = (cuu * gv - cuv * gu) / det;
     let variance = cross.z - m.z * m.z;

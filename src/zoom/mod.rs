@@ -144,6 +144,11 @@ impl ZoomParams {
                 ));
             }
         }
+        if !self.fit_ridge.is_finite() {
+            return Err(Error::Invalid(
+                "zoom: fit ridge must be a finite number (negative: the mean)".into(),
+            ));
+        }
         if !(self.min_layer_fraction.is_finite() && (0.0..1.0).contains(&self.min_layer_fraction)) {
             return Err(Error::Invalid(
                 "zoom: min layer fraction must be in [0, 1)".into(),
@@ -890,6 +895,10 @@ fn plane_at_pixel(m: [f32; 3], second: [f32; 3], cross: [f32; 3], ridge: f32) ->
     let gu = cross[0] - m[2] * m[0];
     let gv = cross[1] - m[2] * m[1];
     let det = cuu * cvv - cuv * cuv;
+    // Only without a ridge: members along a line leave the slope across it undetermined.
+    if det.is_nan() || det <= 0.0 {
+        return m[2];
+    }
     let b = (cvv * gu - cuv * gv) / det;
     let c = (cuu * gv - cuv * gu) / det;
     let variance = cross[2] - m[2] * m[2];
@@ -1178,5 +1187,45 @@ mod tests {
         assert!(check_zoom(8.0).is_ok() && check_zoom(0.5).is_ok());
         assert!(check_centre([-1.0, 3.0], 10, 10).is_err());
         assert!(check_centre([10.0, 10.0], 10, 10).is_ok());
+        for (ridge, ok) in [
+            (f32::INFINITY, false),
+            (f32::NAN, false),
+            (-1.0, true),
+            (0.0, true),
+        ] {
+            let p = ZoomParams {
+                fit_ridge: ridge,
+                ..ZoomParams::default()
+            };
+            assert_eq!(p.validate(10, 10).is_ok(), ok, "fit ridge {ridge}");
+        }
+    }
+
+    /// Without a ridge, members along one row (a 1 px wire) leave the slope across it
+    /// undetermined: the fit falls back to their mean rather than dividing by zero.
+    #[test]
+    fn an_unridged_fit_along_a_wire_stays_finite() {
+        let (w, h) = (32usize, 16usize);
+        let mut ab = FlowField::zeros(w as u32, h as u32);
+        let mut ba = FlowField::zeros(w as u32, h as u32);
+        for x in 0..w {
+            let p = if (10..22).contains(&x) { 12.0 } else { 2.0 };
+            ab.vectors[8 * w + x] = [-p, 0.0];
+            ba.vectors[8 * w + x] = [p, 0.0];
+        }
+        let smoothed = cpu_smoothed_parallax(
+            &ab,
+            &ba,
+            None,
+            None,
+            [-1.0, 0.0],
+            &[6.0],
+            0,
+            4,
+            [2.0, 0.1],
+            0.0,
+        );
+        assert!(smoothed.iter().all(|v| v.is_finite()));
+        assert!((smoothed[8 * w + 15] - 12.0).abs() < 1e-4);
     }
 }
