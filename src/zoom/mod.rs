@@ -223,19 +223,23 @@ impl PassSet for ZoomPasses {
     }
 }
 
-fn dispatch(
+/// Binds `buffers` in binding order and records one dispatch of `pipeline` over `size` pixels
+/// (z: planes) into `encoder`.
+fn run_pass(
+    gpu: &Gpu,
     encoder: &mut wgpu::CommandEncoder,
     label: &str,
     pipeline: &wgpu::ComputePipeline,
-    bind: &wgpu::BindGroup,
+    buffers: &[&wgpu::Buffer],
     size: (u32, u32, u32),
 ) {
+    let bind = gpu.bind_buffers(label, pipeline, buffers);
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
         label: Some(label),
         timestamp_writes: None,
     });
     pass.set_pipeline(pipeline);
-    pass.set_bind_group(0, bind, &[]);
+    pass.set_bind_group(0, &bind, &[]);
     pass.dispatch_workgroups(groups(size.0, 8), groups(size.1, 8), size.2);
 }
 
@@ -438,17 +442,13 @@ impl Renderer {
         // 1. Baseline direction and the largest |F|.
         let dir_hist = gpu.storage_buffer("zoom direction histogram", (DIR_BINS as u64 + 1) * 4);
         let u = gpu.uniform_buffer("zoom_flow_direction params", &base);
-        let bind = gpu.bind_buffers(
-            "zoom_flow_direction",
-            &zp.direction,
-            &[&u, fab, fba, &dir_hist],
-        );
         let mut enc = encoder(gpu, "zoom direction");
-        dispatch(
+        run_pass(
+            gpu,
             &mut enc,
             "zoom_flow_direction",
             &zp.direction,
-            &bind,
+            &[&u, fab, fba, &dir_hist],
             (w, h, 2),
         );
         gpu.queue.submit([enc.finish()]);
@@ -468,13 +468,15 @@ impl Renderer {
         let parallax = gpu.storage_buffer("zoom parallax", 2 * n64 * 4);
         let par_hist = gpu.storage_buffer("zoom parallax histogram", PARALLAX_BINS as u64 * 4);
         let u = gpu.uniform_buffer("zoom_parallax params", &base);
-        let bind = gpu.bind_buffers(
+        let mut enc = encoder(gpu, "zoom parallax");
+        run_pass(
+            gpu,
+            &mut enc,
             "zoom_parallax",
             &zp.parallax,
             &[&u, fab, fba, &parallax, &par_hist],
+            (w, h, 2),
         );
-        let mut enc = encoder(gpu, "zoom parallax");
-        dispatch(&mut enc, "zoom_parallax", &zp.parallax, &bind, (w, h, 2));
         gpu.queue.submit([enc.finish()]);
         let counts: Vec<u32> = gpu.read_buffer(&par_hist)?;
         let thresholds = if moving {
@@ -503,8 +505,14 @@ impl Renderer {
         let centre_hist = gpu.storage_buffer("zoom centre histogram", PARALLAX_BINS as u64 * 4);
         let mut enc = encoder(gpu, "zoom layers");
         let u = gpu.uniform_buffer("zoom_layers params", &base);
-        let bind = gpu.bind_buffers("zoom_layers", &zp.layers, &[&u, &parallax, &labels_raw]);
-        dispatch(&mut enc, "zoom_layers", &zp.layers, &bind, (w, h, 2));
+        run_pass(
+            gpu,
+            &mut enc,
+            "zoom_layers",
+            &zp.layers,
+            &[&u, &parallax, &labels_raw],
+            (w, h, 2),
+        );
         if closing_radius > 0 && !thresholds.is_empty() {
             let steps: [(u32, &wgpu::Buffer, &wgpu::Buffer); 4] = [
                 (0, &labels_raw, &labels_tmp),
@@ -521,12 +529,12 @@ impl Renderer {
                         ..base
                     },
                 );
-                let bind = gpu.bind_buffers("zoom_layer_closing", &zp.closing, &[&u, src, dst]);
-                dispatch(
+                run_pass(
+                    gpu,
                     &mut enc,
                     "zoom_layer_closing",
                     &zp.closing,
-                    &bind,
+                    &[&u, src, dst],
                     (w, h, 2),
                 );
             }
@@ -541,7 +549,9 @@ impl Renderer {
                 ..base
             };
             let u = gpu.uniform_buffer("zoom smoothing params", &smooth);
-            let bind = gpu.bind_buffers(
+            run_pass(
+                gpu,
+                &mut enc,
                 "zoom_smooth_rows",
                 &zp.smooth_rows,
                 &[
@@ -554,15 +564,11 @@ impl Renderer {
                     &partial_near,
                     &partial_fit,
                 ],
-            );
-            dispatch(
-                &mut enc,
-                "zoom_smooth_rows",
-                &zp.smooth_rows,
-                &bind,
                 (w, h, 1),
             );
-            let bind = gpu.bind_buffers(
+            run_pass(
+                gpu,
+                &mut enc,
                 "zoom_smooth_columns",
                 &zp.smooth_columns,
                 &[
@@ -577,12 +583,6 @@ impl Renderer {
                     &labels_raw,
                     &partial_fit,
                 ],
-            );
-            dispatch(
-                &mut enc,
-                "zoom_smooth_columns",
-                &zp.smooth_columns,
-                &bind,
                 (w, h, 1),
             );
         }
@@ -611,7 +611,9 @@ impl Renderer {
         let bytes = n64 * 16;
         let mut enc = encoder(gpu, "zoom");
         let u = gpu.uniform_buffer("zoom_magnification params", &base);
-        let bind = gpu.bind_buffers(
+        run_pass(
+            gpu,
+            &mut enc,
             "zoom_magnification",
             &zp.magnification,
             &[
@@ -625,12 +627,6 @@ impl Renderer {
                 &mask,
                 &stats,
             ],
-        );
-        dispatch(
-            &mut enc,
-            "zoom_magnification",
-            &zp.magnification,
-            &bind,
             (w, h, 2),
         );
         let inputs = uploaded.inputs();
@@ -662,16 +658,12 @@ impl Renderer {
             radial.as_ref(),
             &closeup,
         )?;
-        let bind = gpu.bind_buffers(
-            "zoom_simple_overlay",
-            &zp.simple_overlay,
-            &[&u, &view, &closeup, &simple, &overlay],
-        );
-        dispatch(
+        run_pass(
+            gpu,
             &mut enc,
             "zoom_simple_overlay",
             &zp.simple_overlay,
-            &bind,
+            &[&u, &view, &closeup, &simple, &overlay],
             (w, h, 1),
         );
         gpu.queue.submit([enc.finish()]);
@@ -997,6 +989,49 @@ mod tests {
         assert!(direction_from_histogram(&vec![0; DIR_BINS]).is_none());
     }
 
+    /// Flows along the baseline direction (−1, 0): A→B points left by A's parallax at (x, y),
+    /// B→A right by B's.
+    fn flows_of_parallax(
+        w: usize,
+        h: usize,
+        parallax: impl Fn(usize, usize) -> (f32, f32),
+    ) -> (FlowField, FlowField) {
+        let mut ab = FlowField::zeros(w as u32, h as u32);
+        let mut ba = FlowField::zeros(w as u32, h as u32);
+        for y in 0..h {
+            for x in 0..w {
+                let (a, b) = parallax(x, y);
+                ab.vectors[y * w + x] = [-a, 0.0];
+                ba.vectors[y * w + x] = [b, 0.0];
+            }
+        }
+        (ab, ba)
+    }
+
+    /// `cpu_smoothed_parallax` along (−1, 0) without a closing, the same confidence for both.
+    fn smoothed_along_x(
+        flows: &(FlowField, FlowField),
+        conf: Option<&[f32]>,
+        thresholds: &[f32],
+        radius: u32,
+        agree: [f32; 2],
+        ridge: f32,
+    ) -> Vec<f32> {
+        let (ab, ba) = flows;
+        cpu_smoothed_parallax(
+            ab,
+            ba,
+            conf,
+            conf,
+            [-1.0, 0.0],
+            thresholds,
+            0,
+            radius,
+            agree,
+            ridge,
+        )
+    }
+
     /// A slanted surface (parallax affine in x) whose flow is trusted on its left and doubted
     /// on its right: the confidence-weighted mean leans towards the trusted side and misses
     /// the slant's value at the pixel. The plane fit without a ridge finds it, and with the
@@ -1005,20 +1040,11 @@ mod tests {
     fn the_plane_fit_follows_a_slant_under_uneven_weights() {
         let (w, h) = (64usize, 24usize);
         let truth = |x: usize| 8.0 + 0.1 * x as f32;
-        let mut ab = FlowField::zeros(w as u32, h as u32);
-        let mut ba = FlowField::zeros(w as u32, h as u32);
-        let mut conf = vec![0.0f32; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                ab.vectors[y * w + x] = [-truth(x), 0.0];
-                ba.vectors[y * w + x] = [truth(x), 0.0];
-                conf[y * w + x] = if x < 32 { 1.0 } else { 0.1 };
-            }
-        }
-        let smooth = |ridge: f32| {
-            let c = Some(conf.as_slice());
-            cpu_smoothed_parallax(&ab, &ba, c, c, [-1.0, 0.0], &[], 0, 8, [2.0, 0.1], ridge)
-        };
+        let flows = flows_of_parallax(w, h, |x, _| (truth(x), truth(x)));
+        let conf: Vec<f32> = (0..w * h)
+            .map(|i| if i % w < 32 { 1.0 } else { 0.1 })
+            .collect();
+        let smooth = |ridge: f32| smoothed_along_x(&flows, Some(&conf), &[], 8, [2.0, 0.1], ridge);
         let error_at = |p: &[f32], x: usize| (p[12 * w + x] - truth(x)).abs();
         let (mean, fit) = (smooth(-1.0), smooth(ZoomParams::default().fit_ridge));
         let exact = smooth(0.0);
@@ -1054,20 +1080,11 @@ mod tests {
             let k = (x as u32).wrapping_mul(73_856_093) ^ (y as u32).wrapping_mul(19_349_663);
             (k.wrapping_mul(2_654_435_761) >> 22) as f32 / 1024.0 * 0.6 - 0.3
         };
-        let mut ab = FlowField::zeros(w as u32, h as u32);
-        let mut ba = FlowField::zeros(w as u32, h as u32);
-        let mut conf = vec![0.0f32; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                ab.vectors[y * w + x] = [-(12.0 + noise(x, y)), 0.0];
-                ba.vectors[y * w + x] = [12.0 + noise(x + 1000, y), 0.0];
-                conf[y * w + x] = if x < 32 { 1.0 } else { 0.1 };
-            }
-        }
-        let smooth = |ridge: f32| {
-            let c = Some(conf.as_slice());
-            cpu_smoothed_parallax(&ab, &ba, c, c, [-1.0, 0.0], &[], 0, 8, [2.0, 0.1], ridge)
-        };
+        let flows = flows_of_parallax(w, h, |x, y| (12.0 + noise(x, y), 12.0 + noise(x + 1000, y)));
+        let conf: Vec<f32> = (0..w * h)
+            .map(|i| if i % w < 32 { 1.0 } else { 0.1 })
+            .collect();
+        let smooth = |ridge: f32| smoothed_along_x(&flows, Some(&conf), &[], 8, [2.0, 0.1], ridge);
         let error = |p: &[f32]| p.iter().map(|v| (v - 12.0).abs()).sum::<f32>() / p.len() as f32;
         let (mean, fit) = (
             error(&smooth(-1.0)),
@@ -1099,30 +1116,9 @@ mod tests {
                 2.0
             }
         };
-        let mut ab = FlowField::zeros(w as u32, h as u32);
-        let mut ba = FlowField::zeros(w as u32, h as u32);
-        for y in 0..h {
-            for x in 0..w {
-                // Direction (−1, 0): A→B flow points left by the parallax, B→A right.
-                ab.vectors[y * w + x] = [-parallax_at(x, y), 0.0];
-                ba.vectors[y * w + x] = [parallax_at(x, y), 0.0];
-            }
-        }
-        let smooth = |agree: [f32; 2]| {
-            let ridge = ZoomParams::default().fit_ridge;
-            cpu_smoothed_parallax(
-                &ab,
-                &ba,
-                None,
-                None,
-                [-1.0, 0.0],
-                &[6.0],
-                0,
-                6,
-                agree,
-                ridge,
-            )
-        };
+        let flows = flows_of_parallax(w, h, |x, y| (parallax_at(x, y), parallax_at(x, y)));
+        let ridge = ZoomParams::default().fit_ridge;
+        let smooth = |agree: [f32; 2]| smoothed_along_x(&flows, None, &[6.0], 6, agree, ridge);
         let views = ViewParams::default();
         let kept = smooth([views.tolerance_px, views.tolerance_rel]);
         // The pole 2 rows above the wire, the wire where it crosses the pole, A's and B's.
@@ -1206,25 +1202,15 @@ mod tests {
     #[test]
     fn an_unridged_fit_along_a_wire_stays_finite() {
         let (w, h) = (32usize, 16usize);
-        let mut ab = FlowField::zeros(w as u32, h as u32);
-        let mut ba = FlowField::zeros(w as u32, h as u32);
-        for x in 0..w {
-            let p = if (10..22).contains(&x) { 12.0 } else { 2.0 };
-            ab.vectors[8 * w + x] = [-p, 0.0];
-            ba.vectors[8 * w + x] = [p, 0.0];
-        }
-        let smoothed = cpu_smoothed_parallax(
-            &ab,
-            &ba,
-            None,
-            None,
-            [-1.0, 0.0],
-            &[6.0],
-            0,
-            4,
-            [2.0, 0.1],
-            0.0,
-        );
+        let flows = flows_of_parallax(w, h, |x, y| {
+            let p = match (x, y) {
+                (10..22, 8) => 12.0,
+                (_, 8) => 2.0,
+                _ => 0.0,
+            };
+            (p, p)
+        });
+        let smoothed = smoothed_along_x(&flows, None, &[6.0], 4, [2.0, 0.1], 0.0);
         assert!(smoothed.iter().all(|v| v.is_finite()));
         assert!((smoothed[8 * w + 15] - 12.0).abs() < 1e-4);
     }
