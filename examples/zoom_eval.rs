@@ -3,8 +3,8 @@
 //! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`;
 //! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
 //! smallest share of the pixels a parallax layer needs, ZOOM_RIDGE the smoothing's plane-fit
-//! ridge (negative: the mean), for ablations. ZOOM_THRESHOLDS=1 prints
-//! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
+//! ridge (negative: the mean), for ablations. ZOOM_THRESHOLDS=1 prints the layer thresholds of
+//! both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
 //! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`), their confidences and each
 //! close-up's smoothed parallax of A (`.f32`: raw little-endian f32, row-major).
 //! ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and

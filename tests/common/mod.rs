@@ -32,14 +32,19 @@ pub fn bundled_frame(name: &str) -> closeup::Image {
 /// allocate against the size check they make.
 #[allow(dead_code)]
 pub fn renderer_with_buffer_limit(bytes: u64) -> Renderer {
+    // The shared renderer's first use sets the environment up, once for every test thread.
     renderer();
+    Renderer::new(&test_gpu_options(Some(bytes)))
+        .unwrap_or_else(|e| panic!("test GPU context with a {bytes}-byte buffer limit: {e}"))
+}
+
+fn test_gpu_options(max_buffer_bytes: Option<u64>) -> GpuOptions {
     let adapter = std::env::var("CLOSEUP_TEST_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
-    Renderer::new(&GpuOptions {
+    GpuOptions {
         adapter: Some(adapter),
         pipeline_cache: true,
-        max_buffer_bytes: Some(bytes),
-    })
-    .unwrap_or_else(|e| panic!("test GPU context with a {bytes}-byte binding limit: {e}"))
+        max_buffer_bytes,
+    }
 }
 
 pub fn renderer() -> &'static Renderer {
@@ -49,13 +54,8 @@ pub fn renderer() -> &'static Renderer {
         if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
             std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
         }
-        let adapter = std::env::var("CLOSEUP_TEST_ADAPTER").unwrap_or_else(|_| "llvmpipe".into());
-        let renderer = Renderer::new(&GpuOptions {
-            adapter: Some(adapter),
-            pipeline_cache: true,
-            max_buffer_bytes: None,
-        })
-        .unwrap_or_else(|e| panic!("test GPU context: {e}"));
+        let renderer = Renderer::new(&test_gpu_options(None))
+            .unwrap_or_else(|e| panic!("test GPU context: {e}"));
         eprintln!("tests run on adapter: {}", renderer.gpu().info.name);
         renderer
     })
