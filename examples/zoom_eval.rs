@@ -3,8 +3,9 @@
 //! flow. `cargo run --release --example zoom_eval -- [WxH] [scene or scene dir ...]`;
 //! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
 //! smallest share of the pixels a parallax layer needs, ZOOM_RIDGE the smoothing's plane-fit
-//! ridge (negative: the mean), for ablations. ZOOM_THRESHOLDS=1 prints the layer thresholds of
-//! both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
+//! ridge (negative: the mean), ZOOM_AGREE_PX and ZOOM_AGREE_REL its agreement tolerance, for
+//! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off. ZOOM_THRESHOLDS=1 prints
+//! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
 //! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`), their confidences and each
 //! close-up's smoothed parallax of A (`.f32`: raw little-endian f32, row-major).
 //! ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and
@@ -71,10 +72,11 @@ fn main() -> anyhow::Result<()> {
         // The pipeline's flow with colour correction, as `closeup eval` by default: without
         // registration, whose homography would put the flow in a frame the zooms below (of the
         // unregistered views) do not share.
-        let options = PipelineOptions {
+        let mut options = PipelineOptions {
             register: RegisterMode::Off,
             ..Default::default()
         };
+        options.flow.occlusion_fill = std::env::var_os("ZOOM_NO_OCC_FILL").is_none();
         let mut pair = r.prepare_pair(a, b, &options)?;
         let dump = std::env::var_os("ZOOM_DUMP").is_some();
         let dump_dir = std::path::Path::new("target/zoom_eval");
@@ -111,6 +113,14 @@ fn main() -> anyhow::Result<()> {
                     .ok()
                     .and_then(|v| v.parse().ok())
                     .unwrap_or(ZoomParams::default().min_layer_fraction),
+                agree_px: std::env::var("ZOOM_AGREE_PX")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(ZoomParams::default().agree_px),
+                agree_rel: std::env::var("ZOOM_AGREE_REL")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(ZoomParams::default().agree_rel),
                 fit_ridge: std::env::var("ZOOM_RIDGE")
                     .ok()
                     .and_then(|v| v.parse().ok())

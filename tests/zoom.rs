@@ -136,13 +136,11 @@ fn gpu_smoothed_parallax_matches_reference() {
     let params = ZoomParams {
         closing_radius: Some(3),
         smooth_radius: Some(4),
+        agree_px: 0.05,
+        agree_rel: 0.005,
         ..ZoomParams::default()
     };
-    let view_params = ViewParams {
-        tolerance_px: 0.05,
-        tolerance_rel: 0.005,
-        ..ViewParams::default()
-    };
+    let view_params = ViewParams::default();
     let out = r
         .zoom_from_flow(
             a,
@@ -173,7 +171,7 @@ fn gpu_smoothed_parallax_matches_reference() {
             params.fit_ridge,
         )
     };
-    let reference = smoothed_with([view_params.tolerance_px, view_params.tolerance_rel]);
+    let reference = smoothed_with([params.agree_px, params.agree_rel]);
     let n = out.parallax.len();
     let worst = out
         .parallax

@@ -80,6 +80,11 @@ pub struct ZoomParams {
     pub max_magnification: f32,
     /// Smallest fraction of the pixels a parallax layer must hold to get its own threshold.
     pub min_layer_fraction: f32,
+    /// Members of a layer count towards a pixel's smoothed parallax only within
+    /// max(`agree_px`, `agree_rel` · |p|) of its own parallax p (and the plane fit stays within
+    /// that of their mean): two surfaces of one layer further apart than that stay apart.
+    pub agree_px: f32,
+    pub agree_rel: f32,
     /// Ridge on the slopes of the within-layer plane fit (offsets over the radius, per unit of
     /// weight); negative: the members' mean instead of a plane.
     pub fit_ridge: f32,
@@ -99,6 +104,10 @@ impl Default for ZoomParams {
             centre_radius: None,
             max_magnification: 8.0,
             min_layer_fraction: 0.01,
+            // Until stop 33 the views' depth-test tolerance (2 px, 10 %), which is meant to
+            // blend the splats of one surface; the smoothing is there to keep surfaces apart.
+            agree_px: 1.25,
+            agree_rel: 0.05,
             fit_ridge: 0.05,
             radial_fill: true,
         }
@@ -143,6 +152,15 @@ impl ZoomParams {
                     "zoom: centre radius must be a positive number".into(),
                 ));
             }
+        }
+        if !(self.agree_px.is_finite()
+            && self.agree_px >= 0.0
+            && self.agree_rel.is_finite()
+            && self.agree_rel >= 0.0)
+        {
+            return Err(Error::Invalid(
+                "zoom: agreement tolerances must be non-negative numbers".into(),
+            ));
         }
         if !self.fit_ridge.is_finite() {
             return Err(Error::Invalid(
@@ -434,8 +452,8 @@ impl Renderer {
             zoom: params.s,
             m_max: params.max_magnification.max(params.s),
             m_min: (1.0 / params.max_magnification).min(params.s),
-            agree_abs: view_params.tolerance_px,
-            agree_rel: view_params.tolerance_rel,
+            agree_abs: params.agree_px,
+            agree_rel: params.agree_rel,
             ..Default::default()
         };
 
@@ -1119,8 +1137,8 @@ mod tests {
         let flows = flows_of_parallax(w, h, |x, y| (parallax_at(x, y), parallax_at(x, y)));
         let ridge = ZoomParams::default().fit_ridge;
         let smooth = |agree: [f32; 2]| smoothed_along_x(&flows, None, &[6.0], 6, agree, ridge);
-        let views = ViewParams::default();
-        let kept = smooth([views.tolerance_px, views.tolerance_rel]);
+        let zoom = ZoomParams::default();
+        let kept = smooth([zoom.agree_px, zoom.agree_rel]);
         // The pole 2 rows above the wire, the wire where it crosses the pole, A's and B's.
         for z in 0..2 {
             let at = |x: usize, y: usize| kept[z * w * h + y * w + x];
@@ -1135,6 +1153,40 @@ mod tests {
         assert!(mixed[30 * w + 21] < 12.5, "{}", mixed[30 * w + 21]);
     }
 
+    /// Two panels of one layer 1.5 px of parallax apart (12 and 13.5 over a background of 2),
+    /// side by side: the default agreement tolerance keeps each at its own parallax up to the
+    /// seam. The views' depth-test tolerance (2 px, 10 %), which the smoothing used before,
+    /// is wide enough to take both and mixes them beside it, which a close-up at s = 2 with
+    /// parallax(c) = 12 turns into a magnification off by about 0.2 there.
+    #[test]
+    fn the_default_tolerance_keeps_panels_of_one_layer_apart() {
+        let (w, h) = (40usize, 24usize);
+        let parallax_at = |x: usize, _y: usize| -> f32 {
+            match x {
+                0..8 => 2.0,
+                8..20 => 12.0,
+                20..32 => 13.5,
+                _ => 2.0,
+            }
+        };
+        let flows = flows_of_parallax(w, h, |x, y| (parallax_at(x, y), parallax_at(x, y)));
+        let zoom = ZoomParams::default();
+        let smooth = |agree: [f32; 2]| smoothed_along_x(&flows, None, &[7.0], 6, agree, -1.0);
+        let kept = smooth([zoom.agree_px, zoom.agree_rel]);
+        let views = ViewParams::default();
+        let mixed = smooth([views.tolerance_px, views.tolerance_rel]);
+        let y = h / 2;
+        for x in [18, 19, 20, 21] {
+            let own = parallax_at(x, y);
+            let at = kept[y * w + x];
+            assert!((at - own).abs() < 1e-4, "x {x}: {at} against {own}");
+        }
+        assert!(
+            (mixed[y * w + 19] - 12.0).abs() > 0.3,
+            "{}",
+            mixed[y * w + 19]
+        );
+    }
     #[test]
     fn median_and_thresholds() {
         let mut counts = vec![0u32; 400];
