@@ -84,6 +84,7 @@ pub struct ZoomParams {
     /// max(`agree_px`, `agree_rel` · |p|) of its own parallax p (and the plane fit stays within
     /// that of their mean): two surfaces of one layer further apart than that stay apart.
     pub agree_px: f32,
+    /// The relative part of that tolerance (see `agree_px`).
     pub agree_rel: f32,
     /// Ridge on the slopes of the within-layer plane fit (offsets over the radius, per unit of
     /// weight); negative: the members' mean instead of a plane.
@@ -1156,8 +1157,9 @@ mod tests {
     /// Two panels of one layer 1.5 px of parallax apart (12 and 13.5 over a background of 2),
     /// side by side: the default agreement tolerance keeps each at its own parallax up to the
     /// seam. The views' depth-test tolerance (2 px, 10 %), which the smoothing used before,
-    /// is wide enough to take both and mixes them beside it, which a close-up at s = 2 with
-    /// parallax(c) = 12 turns into a magnification off by about 0.2 there.
+    /// is wide enough to take both and mixes them for pixels on either side (12.69 one pixel
+    /// from the seam), which a close-up at s = 2 with parallax(c) = 12 turns into a
+    /// magnification off by about 0.11 there: 11 px at 100 px from the centre.
     #[test]
     fn the_default_tolerance_keeps_panels_of_one_layer_apart() {
         let (w, h) = (40usize, 24usize);
@@ -1187,6 +1189,7 @@ mod tests {
             mixed[y * w + 19]
         );
     }
+
     #[test]
     fn median_and_thresholds() {
         let mut counts = vec![0u32; 400];
