@@ -40,6 +40,13 @@ fn main() -> anyhow::Result<()> {
         args
     };
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u32>().ok());
+    let env_f32 = |k: &str, default: f32| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse::<f32>().ok())
+            .unwrap_or(default)
+    };
+    let defaults = ZoomParams::default();
     let r = Renderer::new(&GpuOptions {
         adapter: Some("llvmpipe".into()),
         pipeline_cache: true,
@@ -109,22 +116,10 @@ fn main() -> anyhow::Result<()> {
                 t: z.t as f32,
                 closing_radius: env("ZOOM_CLOSING"),
                 smooth_radius: env("ZOOM_SMOOTH"),
-                min_layer_fraction: std::env::var("ZOOM_MIN_LAYER")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(ZoomParams::default().min_layer_fraction),
-                agree_px: std::env::var("ZOOM_AGREE_PX")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(ZoomParams::default().agree_px),
-                agree_rel: std::env::var("ZOOM_AGREE_REL")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(ZoomParams::default().agree_rel),
-                fit_ridge: std::env::var("ZOOM_RIDGE")
-                    .ok()
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(ZoomParams::default().fit_ridge),
+                min_layer_fraction: env_f32("ZOOM_MIN_LAYER", defaults.min_layer_fraction),
+                agree_px: env_f32("ZOOM_AGREE_PX", defaults.agree_px),
+                agree_rel: env_f32("ZOOM_AGREE_REL", defaults.agree_rel),
+                fit_ridge: env_f32("ZOOM_RIDGE", defaults.fit_ridge),
                 ..Default::default()
             };
             let mid = data.view_at(z.t).expect("view at t");
