@@ -4,7 +4,7 @@
 // edge, and the pixels the closing added take their layer's parallax, not their own. Members
 // count by their flow's forward–backward confidence, so a layer's value comes from where its
 // flow was found consistently (edges, texture) rather than from where it was guessed.
-// Two sums: over the members whose parallax lies within the depth test's tolerance of the
+// Two sums: over the members whose parallax lies within the agreement tolerance of the
 // pixel's own (`agree_tolerance`), and over all members. A layer can hold several surfaces (a
 // pole and the wire crossing it, whose parallax the thresholds did not split): the first keeps
 // them apart, the second is the layer's mean for a pixel that agrees with too few of them.

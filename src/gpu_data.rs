@@ -291,7 +291,9 @@ pub struct ZoomPassParams {
     pub m_max: f32,
     pub m_min: f32,
     /// The within-layer smoothing averages only parallax within max(agree_abs, agree_rel ·
-    /// |parallax|) of the pixel's own: the views' depth-test tolerance, one surface to both.
+    /// |parallax|) of the pixel's own (`ZoomParams::agree_px` and `agree_rel`): tighter than the
+    /// views' depth test, which blends the splats of one surface; the smoothing keeps surfaces
+    /// apart.
     pub agree_abs: f32,
     pub agree_rel: f32,
     /// Ridge on the slopes of the within-layer plane fit; negative: the members' mean instead.

@@ -32,7 +32,8 @@ struct ZoomPassParams {
     m_max: f32,
     m_min: f32,
     // The within-layer smoothing averages only parallax within max(agree_abs, agree_rel·|p|) of
-    // the pixel's own p: the views' depth-test tolerance, so one surface is one to both.
+    // the pixel's own p (`ZoomParams::agree_px` and `agree_rel`): tighter than the views' depth
+    // test, which blends the splats of one surface, since the smoothing keeps surfaces apart.
     agree_abs: f32,
     agree_rel: f32,
     // Ridge on the slopes of the within-layer plane fit; negative: the members' mean instead.

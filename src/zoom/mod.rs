@@ -52,9 +52,9 @@ const VALLEY_DEPTH: f64 = 0.7;
 /// one, both its valleys would be shallow relative to it, and the deep valley it sits in (the
 /// boundary between its neighbours) would be lost (`layers` at 160×120 lost its post that way).
 const WIGGLE_FLOOR: f64 = 0.9;
-/// A pixel whose parallax agrees (within the depth test's tolerance) with less than this share of
-/// its layer's smoothing weight around it is an outlier of its layer and takes the mean of all of
-/// it (keep in sync with `AGREE_SHARE` in shaders/shared/zoom_params.wgsl).
+/// A pixel whose parallax agrees (within [`ZoomParams::agree_px`] / `agree_rel`) with less than
+/// this share of its layer's smoothing weight around it is an outlier of its layer and takes the
+/// mean of all of it (keep in sync with `AGREE_SHARE` in shaders/shared/zoom_params.wgsl).
 const AGREE_SHARE: f32 = 0.25;
 
 /// What to synthesise and how.
