@@ -4,7 +4,8 @@
 //! ZOOM_CLOSING and ZOOM_SMOOTH override the closing and smoothing radii, ZOOM_MIN_LAYER the
 //! smallest share of the pixels a parallax layer needs, ZOOM_RIDGE the smoothing's plane-fit
 //! ridge (negative: the mean), ZOOM_AGREE_PX and ZOOM_AGREE_REL its agreement tolerance, for
-//! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off. ZOOM_THRESHOLDS=1 prints
+//! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off, ZOOM_NO_DEPTH_FILL=1 its
+//! depth fill (the parallax then comes from the views' flows). ZOOM_THRESHOLDS=1 prints
 //! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
 //! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`), their confidences and each
 //! close-up's smoothed parallax of A (`.f32`: raw little-endian f32, row-major).
@@ -84,6 +85,9 @@ fn main() -> anyhow::Result<()> {
             ..Default::default()
         };
         options.flow.occlusion_fill = std::env::var_os("ZOOM_NO_OCC_FILL").is_none();
+        // The close-up's parallax from the depth fill, as `closeup zoom` and `closeup eval`;
+        // ZOOM_NO_DEPTH_FILL=1 takes it from the views' flows instead.
+        options.flow.depth_fill = std::env::var_os("ZOOM_NO_DEPTH_FILL").is_none();
         let mut pair = r.prepare_pair(a, b, &options)?;
         let dump = std::env::var_os("ZOOM_DUMP").is_some();
         let dump_dir = std::path::Path::new("target/zoom_eval");
@@ -105,6 +109,9 @@ fn main() -> anyhow::Result<()> {
             let dir = std::path::Path::new(&dir);
             pair.flow.forward = closeup::io::read_flo(dir.join(format!("{name}_01.flo")))?;
             pair.flow.backward = closeup::io::read_flo(dir.join(format!("{name}_10.flo")))?;
+            // The files drive the parallax too.
+            pair.flow.depth_forward = None;
+            pair.flow.depth_backward = None;
         }
         let flow = &pair.flow;
         let flow_s = started.elapsed().as_secs_f64();
@@ -125,13 +132,15 @@ fn main() -> anyhow::Result<()> {
             let mid = data.view_at(z.t).expect("view at t");
             let simple = simple_magnify(mid, z.s as f32, z.cx as f32, z.cy as f32);
             let t0 = std::time::Instant::now();
-            let est: ZoomOutput = r.zoom_from_flow(
+            let est: ZoomOutput = r.zoom_from_flow_and_depth(
                 a,
                 b,
-                &flow.forward,
-                &flow.backward,
-                Some(&flow.confidence_forward),
-                Some(&flow.confidence_backward),
+                [&flow.forward, &flow.backward],
+                flow.depth(),
+                [
+                    Some(&flow.confidence_forward),
+                    Some(&flow.confidence_backward),
+                ],
                 &p,
                 &vp,
             )?;

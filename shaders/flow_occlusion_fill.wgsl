@@ -7,6 +7,14 @@
 // check itself is flow_fb_check's (without the texture factor), run on both directions before
 // either is filled.
 //
+// With `reliable_first` the scans fill a second time, for the close-up's depth: each direction
+// offers its first *reliable* pixel (check at least RELIABLE_FROM) as well, and a reliable donor
+// beats any other, then the nearest colour. The pixels right beside an occluded band pass the
+// check barely, with a flow the smoothing smeared across the edge; the first reliable one is a
+// little farther in, on the surface itself. The views keep the first fill: a wire's pixel finds
+// no reliable pixel of the wire along the eight lines, takes the background's flow and breaks
+// the wire in the views, while in the close-up's parallax the band's pixels matter more.
+//
 // `classify` marks the occluded pixels, copies every flow and lists the occluded pixels;
 // `mark_spans` (an indirect dispatch over the list) records where each line segment has them. On
 // lavapipe the span arithmetic inside `classify`'s branch cost its time on every pixel, occluded or
@@ -34,10 +42,20 @@ struct OcclusionFillParams {
     radius: u32,
     // Pixels of a line per invocation of a scan; each also reads `radius` beyond both ends.
     segment: u32,
+    // 1: a reliable donor first (the depth fill), 0: the nearest colour among the first clear.
+    reliable_first: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // exp(−(e/threshold)²) below this means e > threshold (`OCCLUDED_BELOW` in src/flow/mod.rs).
 const OCCLUDED_BELOW: f32 = 0.36787944;
+// A pixel whose check is at least this is a reliable donor (`FILL_RELIABLE_FROM` in
+// src/flow/mod.rs): e below 0.23 of the threshold.
+const RELIABLE_FROM: f32 = 0.95;
+// In `nearest`, set on the index of a reliable donor.
+const RELIABLE_BIT: u32 = 0x80000000u;
 
 @group(0) @binding(0) var<uniform> params: OcclusionFillParams;
 @group(0) @binding(1) var<storage, read> flow: array<vec2<f32>>;
@@ -50,8 +68,9 @@ const OCCLUDED_BELOW: f32 = 0.36787944;
 // scans. It is apart from `nearest` because a scan reads it beyond its own segment, where
 // another invocation of the same dispatch writes `nearest`.
 @group(0) @binding(5) var<storage, read_write> occluded: array<u32>;
-// Of each occluded pixel, 1 + the index of the pixel whose flow it holds, 0 for none yet (the
-// host clears it); only the invocation that owns the pixel in a scan reads or writes it.
+// Of each occluded pixel, 1 + the index of the pixel whose flow it holds, with `RELIABLE_BIT` set
+// where that pixel is reliable, 0 for none yet (the host clears it before each fill); only the
+// invocation that owns the pixel in a scan reads or writes it. Indices stay below 2³¹.
 @group(0) @binding(6) var<storage, read_write> nearest: array<u32>;
 // Per segment of each family's lines (`segment_slot`), the span of its occluded pixels: at
 // 2 × slot `segment` − (the first one's position in the segment), at 2 × slot + 1 the last one's
@@ -165,20 +184,53 @@ fn widen_span(family: u32, line: u32, position: u32) {
     atomicMax(&span[2u * slot + 1u], offset + 1u);
 }
 
-// Offers pixel j to occluded pixel i: held where i holds none yet or j's colour is strictly
+// A reliable donor: its flow agrees closely with the other direction's. Where the match leaves
+// the image `consistency` is 0: a flow carried in from inside is no donor of the first rank.
+fn is_reliable(i: u32) -> bool {
+    return params.reliable_first != 0u && consistency[i] >= RELIABLE_FROM;
+}
+
+// Offers pixel j (`reliable` or not) to occluded pixel i: held where i holds none yet, where j is
+// reliable and the held one is not, or where both are as reliable and j's colour is strictly
 // nearer i's than the held one's (the distance: the sum over R, G, B).
-fn offer(i: u32, j: u32) {
+fn offer(i: u32, j: u32, reliable: bool) {
     let own = colour[i].rgb;
     let diff = abs(colour[j].rgb - own);
     let held = nearest[i];
     if held != 0u {
-        let held_diff = abs(colour[held - 1u].rgb - own);
-        if !(diff.x + diff.y + diff.z < held_diff.x + held_diff.y + held_diff.z) {
+        let held_reliable = (held & RELIABLE_BIT) != 0u;
+        if held_reliable && !reliable {
+            return;
+        }
+        let held_diff = abs(colour[(held & ~RELIABLE_BIT) - 1u].rgb - own);
+        if held_reliable == reliable
+            && !(diff.x + diff.y + diff.z < held_diff.x + held_diff.y + held_diff.z) {
             return;
         }
     }
-    nearest[i] = j + 1u;
+    nearest[i] = (j + 1u) | select(0u, RELIABLE_BIT, reliable);
     filled[i] = flow[j];
+}
+
+// Offers occluded pixel i this direction's donors at line positions `reliable` and `clear` (−1
+// for none), `reliable_steps` and `clear_steps` away, each where it is within the radius: the
+// reliable one first, then the first non-occluded one (which may be the same pixel).
+fn offer_nearest(
+    i: u32,
+    start: vec2<i32>,
+    step: vec2<i32>,
+    reliable: i32,
+    clear: i32,
+    reliable_steps: i32,
+    clear_steps: i32,
+) {
+    let radius = i32(params.radius);
+    if reliable >= 0 && reliable_steps <= radius {
+        offer(i, pixel_index(start + reliable * step), true);
+    }
+    if clear >= 0 && clear_steps <= radius {
+        offer(i, pixel_index(start + clear * step), false);
+    }
 }
 
 fn pixel_index(p: vec2<i32>) -> u32 {
@@ -186,8 +238,9 @@ fn pixel_index(p: vec2<i32>) -> u32 {
 }
 
 // The segment `part` of the line of `length` pixels from `start` by `step`: first along the step
-// (each occluded pixel's nearest non-occluded pixel ahead), then against it. Only the span of
-// its occluded pixels and the way to the nearest non-occluded pixel beyond each end are read.
+// (each occluded pixel's nearest non-occluded pixel ahead, and with `reliable_first` its nearest
+// reliable one), then against it. Only the span of its occluded pixels and the way to those
+// pixels beyond each end (at most the radius) are read.
 fn scan(family: u32, line: u32, start: vec2<i32>, step: vec2<i32>, length: i32, part: u32) {
     let slot = segment_slot(family, line, part);
     let from_first = atomicLoad(&span[2u * slot]);
@@ -198,11 +251,20 @@ fn scan(family: u32, line: u32, start: vec2<i32>, step: vec2<i32>, length: i32, 
     let first = base + i32(params.segment - from_first);
     let last = base + i32(atomicLoad(&span[2u * slot + 1u])) - 1;
     let radius = i32(params.radius);
-    // Line position of the nearest pixel ahead that is not occluded; −1 for none.
+    // Line positions of the nearest pixel ahead that is not occluded and of the nearest reliable
+    // one; −1 for none. A reliable pixel is never occluded (RELIABLE_FROM > OCCLUDED_BELOW).
+    let want_reliable = params.reliable_first != 0u;
     var clear = -1;
+    var reliable = -1;
     for (var k = last + 1; k < min(last + 1 + radius, length); k++) {
-        if occluded[pixel_index(start + k * step)] == 0u {
+        let j = pixel_index(start + k * step);
+        if clear < 0 && occluded[j] == 0u {
             clear = k;
+        }
+        if reliable < 0 && is_reliable(j) {
+            reliable = k;
+        }
+        if clear >= 0 && (reliable >= 0 || !want_reliable) {
             break;
         }
     }
@@ -210,14 +272,24 @@ fn scan(family: u32, line: u32, start: vec2<i32>, step: vec2<i32>, length: i32, 
         let i = pixel_index(start + k * step);
         if occluded[i] == 0u {
             clear = k;
-        } else if clear >= 0 && clear - k <= radius {
-            offer(i, pixel_index(start + clear * step));
+            if is_reliable(i) {
+                reliable = k;
+            }
+        } else {
+            offer_nearest(i, start, step, reliable, clear, reliable - k, clear - k);
         }
     }
     clear = -1;
+    reliable = -1;
     for (var k = first - 1; k >= max(first - radius, 0); k--) {
-        if occluded[pixel_index(start + k * step)] == 0u {
+        let j = pixel_index(start + k * step);
+        if clear < 0 && occluded[j] == 0u {
             clear = k;
+        }
+        if reliable < 0 && is_reliable(j) {
+            reliable = k;
+        }
+        if clear >= 0 && (reliable >= 0 || !want_reliable) {
             break;
         }
     }
@@ -225,8 +297,11 @@ fn scan(family: u32, line: u32, start: vec2<i32>, step: vec2<i32>, length: i32, 
         let i = pixel_index(start + k * step);
         if occluded[i] == 0u {
             clear = k;
-        } else if clear >= 0 && k - clear <= radius {
-            offer(i, pixel_index(start + clear * step));
+            if is_reliable(i) {
+                reliable = k;
+            }
+        } else {
+            offer_nearest(i, start, step, reliable, clear, k - reliable, k - clear);
         }
     }
 }

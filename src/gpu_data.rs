@@ -107,8 +107,11 @@ pub struct OcclusionFillParams {
     pub radius: u32,
     /// Pixels of a line per invocation of a scan.
     pub segment: u32,
+    /// 1: a reliable donor first (the depth fill), 0: the nearest colour among the first clear.
+    pub reliable_first: u32,
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<OcclusionFillParams>() == 16);
+const _: () = assert!(std::mem::size_of::<OcclusionFillParams>() == 32);
 
 /// Keep in sync with `EpipolarParams` in shaders/shared/epipolar_params.wgsl (field meanings
 /// there) and with `flow::reference::cpu_epipolar`.

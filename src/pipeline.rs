@@ -37,6 +37,13 @@ impl PipelineOptions {
             ..Self::default()
         }
     }
+
+    /// These options with the flow's depth fill on ([`crate::flow::FlowParams::depth_fill`]):
+    /// for a pair whose close-up will be made.
+    pub fn with_depth_fill(mut self) -> Self {
+        self.flow.depth_fill = true;
+        self
+    }
 }
 
 /// A pair made ready for the flow and the renderer.
@@ -279,7 +286,7 @@ impl Renderer {
         params.validate(a.width, a.height)?;
         options.flow.validate()?;
         options.views.validate()?;
-        let pair = self.prepare_pair(a, b, options)?;
+        let pair = self.prepare_pair(a, b, &options.clone().with_depth_fill())?;
         for w in &pair.warnings {
             log::warn!("{w}");
         }
@@ -306,13 +313,12 @@ impl Renderer {
             in_a.centre = Some([(p.x / p.z) as f32, (p.y / p.z) as f32]);
         }
         let f = &pair.flow;
-        let mut out = self.zoom_from_flow(
+        let mut out = self.zoom_from_flow_and_depth(
             &pair.render_a,
             &pair.render_b,
-            &f.forward,
-            &f.backward,
-            Some(&f.confidence_forward),
-            Some(&f.confidence_backward),
+            [&f.forward, &f.backward],
+            f.depth(),
+            [Some(&f.confidence_forward), Some(&f.confidence_backward)],
             &in_a,
             &options.views,
         )?;
@@ -694,6 +700,7 @@ impl Renderer {
                     },
                 ],
                 consistency: None,
+                depth: None,
             },
         )?;
         // `--colour all` renders from the corrected images, `flow` from the originals.

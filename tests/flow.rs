@@ -8,7 +8,7 @@ use closeup::flow::reference::{
     cpu_epipolar, cpu_epipolar_search, cpu_flat_prior, cpu_lk_level, cpu_occlusion_check,
     cpu_occlusion_fill, cpu_variational,
 };
-use closeup::flow::{FlowParams, Normalise, TrackStatus, OCCLUDED_BELOW};
+use closeup::flow::{FlowParams, Normalise, TrackStatus, FILL_RELIABLE_FROM, OCCLUDED_BELOW};
 use closeup::{FlowField, Image, Mask};
 
 /// Texture with structure at several scales and orientations, defined everywhere so it can be
@@ -566,6 +566,7 @@ fn record_into_matches_host_wrapper() {
         confidence_backward: &bufs[3],
         colour: [&colour_a, &colour_b],
         consistency: None,
+        depth: None,
     };
     let passes = r.pass_set::<FlowPasses>().unwrap();
     let mut encoder = gpu
@@ -964,7 +965,7 @@ fn moving_flows_without_and_with_fill() -> (
     (scene, without, with)
 }
 
-/// The default flows of `a` → `b` without and with the occlusion fill.
+/// The default flows of `a` → `b` without and with the occlusion fill (and the depth fill).
 fn flows_without_and_with_fill(
     a: &Image,
     b: &Image,
@@ -972,6 +973,7 @@ fn flows_without_and_with_fill(
     let r = common::renderer();
     let params = |occlusion_fill| FlowParams {
         occlusion_fill,
+        depth_fill: occlusion_fill,
         ..FlowParams::default()
     };
     (
@@ -980,35 +982,38 @@ fn flows_without_and_with_fill(
     )
 }
 
-/// The GPU's occlusion fill of `a` → `b`'s default flows against `cpu_occlusion_fill` of the
-/// same flows without it; returns the share of the vectors the fill changed, A→B and B→A.
+/// The GPU's occlusion fill of `a` → `b`'s default flows (or, with `depth`, its depth fill)
+/// against `cpu_occlusion_fill` of the same flows without it; returns the share of the vectors
+/// the fill changed, A→B and B→A.
 ///
-/// Only a pixel whose check is right at the threshold may be classified otherwise on the GPU
-/// (exp there and on the host differ in the last bits), and it changes only itself and the
-/// occluded pixels on its eight lines: every other vector must be the reference's.
+/// Only a pixel whose check is right at the occlusion threshold or at the reliable donors' one
+/// may be classified otherwise on the GPU (exp there and on the host differ in the last bits),
+/// and it changes only itself and the occluded pixels on its eight lines: every other vector
+/// must be the reference's.
 fn assert_occlusion_fill_matches_reference(
     a: &Image,
     b: &Image,
     without: &closeup::flow::FlowOutput,
     with: &closeup::flow::FlowOutput,
+    depth: bool,
 ) -> [f64; 2] {
     let (w, h) = (a.width, a.height);
     let flows = [&without.forward.vectors[..], &without.backward.vectors[..]];
     let fb_threshold = FlowParams::default().fb_threshold;
-    let reference = cpu_occlusion_fill(flows, [&a.pixels, &b.pixels], w, h, fb_threshold);
+    let reference = cpu_occlusion_fill(flows, [&a.pixels, &b.pixels], w, h, fb_threshold, depth);
     let checks = cpu_occlusion_check(flows, w, h, fb_threshold);
+    let (forward, backward) = if depth {
+        let filled = |f: &Option<FlowField>| f.clone().expect("the depth fill was asked for");
+        (filled(&with.depth_forward), filled(&with.depth_backward))
+    } else {
+        (with.forward.clone(), with.backward.clone())
+    };
     let pairs = [
-        (
-            "A→B",
-            &without.forward,
-            &with.forward,
-            &reference[0],
-            &checks[0],
-        ),
+        ("A→B", &without.forward, &forward, &reference[0], &checks[0]),
         (
             "B→A",
             &without.backward,
-            &with.backward,
+            &backward,
             &reference[1],
             &checks[1],
         ),
@@ -1016,7 +1021,10 @@ fn assert_occlusion_fill_matches_reference(
     pairs.map(|(label, before, after, reference, check)| {
         let at = |i: usize| ((i % w as usize) as i64, (i / w as usize) as i64);
         let borderline: Vec<(i64, i64)> = (0..check.len())
-            .filter(|&i| (check[i] - OCCLUDED_BELOW).abs() < 1e-5)
+            .filter(|&i| {
+                (check[i] - OCCLUDED_BELOW).abs() < 1e-5
+                    || (depth && (check[i] - FILL_RELIABLE_FROM).abs() < 1e-5)
+            })
             .map(at)
             .collect();
         let on_a_borderline_line = |(x, y): (i64, i64)| {
@@ -1047,13 +1055,25 @@ fn gpu_occlusion_fill_matches_reference() {
     // The fill is the last step: without it the flows are the fill's input.
     let (scene, without, with) = moving_flows_without_and_with_fill();
     let (a, b) = (&scene.views[0], &scene.views[4]);
-    let filled = assert_occlusion_fill_matches_reference(a, b, &without, &with);
-    for (label, share) in ["A→B", "B→A"].into_iter().zip(filled) {
-        assert!(
-            share >= 0.01,
-            "{label}: the fill changed only {share} of the vectors"
-        );
+    for depth in [false, true] {
+        let filled = assert_occlusion_fill_matches_reference(a, b, &without, &with, depth);
+        for (label, share) in ["A→B", "B→A"].into_iter().zip(filled) {
+            assert!(
+                share >= 0.01,
+                "{label} (depth fill {depth}): the fill changed only {share} of the vectors"
+            );
+        }
     }
+    // The reliable donors are other pixels than the first clear ones often enough to matter.
+    let differ = count_apart(
+        &with.forward.vectors,
+        &with.depth_forward.as_ref().unwrap().vectors,
+        0.5,
+    );
+    assert!(
+        differ > 100,
+        "the depth fill differs from the fill at {differ} pixels only"
+    );
 }
 
 #[test]
@@ -1074,7 +1094,8 @@ fn gpu_occlusion_fill_matches_reference_where_most_pixels_are_occluded() {
             occluded > 0.3,
             "{w}×{h}: only {occluded} of the pixels failed the check"
         );
-        assert_occlusion_fill_matches_reference(a, &b, &without, &with);
+        assert_occlusion_fill_matches_reference(a, &b, &without, &with, false);
+        assert_occlusion_fill_matches_reference(a, &b, &without, &with, true);
     }
 }
 

@@ -63,7 +63,10 @@ fn pipeline_on_the_real_frames_is_golden() {
     let r = common::renderer();
     let (a, b) = bbb_pair(192, 108);
     let options = closeup::pipeline::PipelineOptions::for_video();
-    let pair = r.prepare_pair(&a, &b, &options).unwrap();
+    // As `closeup zoom` and the demo prepare a pair for a close-up: the views do not see it.
+    let pair = r
+        .prepare_pair(&a, &b, &options.clone().with_depth_fill())
+        .unwrap();
     let views = r.views_of_pair(&pair, &[0.5], &options).unwrap();
     common::golden::check("views_bbb_192x108_t0.5", &views[0], 1);
     let params = closeup::zoom::ZoomParams {

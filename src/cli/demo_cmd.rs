@@ -131,8 +131,11 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
     let data = SceneData::load(&scene_dir)?;
     let mut rows = baseline_rows(&data);
     let pair = demo.timed("flow both ways on 'layers' (colour-corrected)", |d| {
-        Ok(d.renderer
-            .prepare_pair(data.view_a(), data.view_b(), &PipelineOptions::for_video())?)
+        Ok(d.renderer.prepare_pair(
+            data.view_a(),
+            data.view_b(),
+            &PipelineOptions::for_video().with_depth_fill(),
+        )?)
     })?;
     let views = demo.timed("Fig. 4 on 'layers' (3 views)", |d| d.fig4("layers", &pair))?;
     for (t, view) in FIG4_TS.iter().zip(&views) {
@@ -181,7 +184,7 @@ pub fn run(global: &GlobalArgs, args: DemoArgs) -> CliResult {
         &format!("flow both ways on Big Buck Bunny {rw}x{rh}"),
         |d| {
             Ok(d.renderer
-                .prepare_pair(&a, &b, &PipelineOptions::for_video())?)
+                .prepare_pair(&a, &b, &PipelineOptions::for_video().with_depth_fill())?)
         },
     )?;
     let real_views = demo.timed("Fig. 4 on Big Buck Bunny (3 views)", |d| {

@@ -328,7 +328,9 @@ pub fn pipeline_rows(
     let mut rows = Vec::new();
     let (a, b) = (data.view_a(), data.view_b());
     let started = std::time::Instant::now();
-    let pair = renderer.prepare_pair(a, b, options)?;
+    // The close-up rows below take their parallax from the depth fill; the views and the flow
+    // rows see the flows as ever.
+    let pair = renderer.prepare_pair(a, b, &options.clone().with_depth_fill())?;
     let flow_seconds = started.elapsed().as_secs_f64();
     let flow = &pair.flow;
     for (direction, estimate, occlusion, truth) in [

@@ -182,6 +182,13 @@ pub struct FlowParams {
     /// beside it, and no estimator can match it; the smoothing had given it a blend, often the
     /// occluder's motion. Figures in the README.
     pub occlusion_fill: bool,
+    /// Also fill the occluded pixels a second way, for depth ([`FlowOutput::depth_forward`]):
+    /// along each direction the first *reliable* pixel (check at least [`FILL_RELIABLE_FROM`])
+    /// is offered too, and a reliable donor beats any other, then the nearest colour. The
+    /// close-up measures parallax from these (`closeup zoom`, `eval`, the demo); the views
+    /// keep the first fill, in which a wire's pixels keep the wire's flow. Without
+    /// `occlusion_fill` the depth flows are the unfilled ones.
+    pub depth_fill: bool,
 }
 
 impl Default for FlowParams {
@@ -216,6 +223,7 @@ impl Default for FlowParams {
             epipolar: true,
             epipolar_search: true,
             occlusion_fill: true,
+            depth_fill: false,
         }
     }
 }
@@ -289,7 +297,18 @@ pub struct FlowOutput {
     pub confidence_backward: Vec<f32>,
     pub occlusion_forward: Mask,
     pub occlusion_backward: Mask,
+    /// With [`FlowParams::depth_fill`]: the same flows with the occluded pixels filled from
+    /// reliable donors first, for depth.
+    pub depth_forward: Option<FlowField>,
+    pub depth_backward: Option<FlowField>,
     pub timings: Vec<PassTiming>,
+}
+
+impl FlowOutput {
+    /// The depth fill's flows A→B and B→A, where they were asked for.
+    pub fn depth(&self) -> Option<[&FlowField; 2]> {
+        Some([self.depth_forward.as_ref()?, self.depth_backward.as_ref()?])
+    }
 }
 
 /// The pipelines of the flow passes, created once per renderer, and a small pool of per-size
@@ -507,6 +526,8 @@ struct OcclusionResources {
     consistency: [wgpu::Buffer; 2],
     checks: [wgpu::BindGroup; 2],
     fill_params: wgpu::Buffer,
+    /// `fill_params` with `reliable_first` set: the depth fill's.
+    depth_fill_params: wgpu::Buffer,
     /// Per direction, each pixel's occlusion mark and, of the occluded ones, the pixel whose
     /// flow it holds so far (shaders/flow_occlusion_fill.wgsl).
     occluded: [wgpu::Buffer; 2],
@@ -542,6 +563,9 @@ pub struct FlowTargets<'a> {
     /// flows before the occlusion fill, which only gives the occluded pixels a flow: below
     /// [`OCCLUDED_BELOW`] a pixel is occluded.
     pub consistency: Option<[&'a wgpu::Buffer; 2]>,
+    /// Where wanted (with [`FlowParams::depth_fill`]), `array<vec2<f32>>`: the depth fill's
+    /// flows A→B and B→A.
+    pub depth: Option<[&'a wgpu::Buffer; 2]>,
 }
 
 /// LK levels, coarse to fine: from the coarsest to `finest`.
@@ -919,6 +943,13 @@ impl FlowPasses {
             let (w, h) = sizes[0];
             let fill = occlusion_fill_params(w, h);
             let fill_params = gpu.uniform_buffer("flow occlusion fill params", &fill);
+            let depth_fill_params = gpu.uniform_buffer(
+                "flow depth fill params",
+                &OcclusionFillParams {
+                    reliable_first: 1,
+                    ..fill
+                },
+            );
             let occluded =
                 [0, 1].map(|d| gpu.storage_buffer(&format!("flow occlusion marks {d}"), full * 4));
             let nearest = [0, 1]
@@ -956,6 +987,7 @@ impl FlowPasses {
                 consistency,
                 checks,
                 fill_params,
+                depth_fill_params,
                 occluded,
                 nearest,
                 spans,
@@ -1502,7 +1534,7 @@ impl FlowPasses {
                 let label = "flow occlusion scans";
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(label),
-                    timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
+                    timestamp_writes: timer.as_deref_mut().and_then(|t| t.pass_writes(label)),
                 });
                 pass.set_pipeline(&self.occlusion_mark_spans);
                 for (([_, mark], _), dispatch) in fills.iter().zip(&occ.dispatch) {
@@ -1523,6 +1555,54 @@ impl FlowPasses {
                         pass.dispatch_workgroups(lines, segments, 1);
                     }
                 }
+                drop(pass);
+                if let Some(depth) = targets.depth {
+                    // The same occluded pixels (classify's marks, spans and list stand), scanned
+                    // again into the depth targets with reliable donors first.
+                    let scans = [0, 1].map(|d| {
+                        let prefill = output_buffers(&res.dirs[d]).0;
+                        encoder.copy_buffer_to_buffer(prefill, 0, depth[d], 0, n * 8);
+                        encoder.clear_buffer(&occ.nearest[d], 0, None);
+                        let buffers = [
+                            &occ.depth_fill_params,
+                            prefill,
+                            &occ.consistency[d],
+                            targets.colour[d],
+                            depth[d],
+                            &occ.occluded[d],
+                            &occ.nearest[d],
+                            &occ.spans[d],
+                            &occ.lists[d],
+                            &occ.args[d],
+                        ];
+                        self.occlusion_scans
+                            .each_ref()
+                            .map(|pipeline| gpu.bind_buffers("flow depth fill", pipeline, &buffers))
+                    });
+                    let label = "flow depth fill";
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some(label),
+                        timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
+                    });
+                    for (f, (pipeline, &(lines, segments))) in self
+                        .occlusion_scans
+                        .iter()
+                        .zip(&occ.scan_groups)
+                        .enumerate()
+                    {
+                        pass.set_pipeline(pipeline);
+                        for direction in &scans {
+                            pass.set_bind_group(0, &direction[f], &[]);
+                            pass.dispatch_workgroups(lines, segments, 1);
+                        }
+                    }
+                }
+            }
+        }
+        if let (false, Some(depth)) = (params.occlusion_fill, targets.depth) {
+            for (d, target) in depth.iter().enumerate() {
+                let prefill = output_buffers(&res.dirs[d]).0;
+                encoder.copy_buffer_to_buffer(prefill, 0, target, 0, n * 8);
             }
         }
         if let Some(consistency) = targets.consistency {
@@ -1616,6 +1696,7 @@ pub(crate) fn occlusion_fill_params(width: u32, height: u32) -> OcclusionFillPar
         height,
         radius,
         segment: 4 * radius,
+        ..Default::default()
     }
 }
 
@@ -1811,6 +1892,13 @@ impl Renderer {
             *host = Some(HostIo::new(gpu, width, height));
         }
         let io = host.as_mut().expect("just made");
+        if params.depth_fill && io.depth.is_none() {
+            let n = width as u64 * height as u64;
+            io.depth = Some([
+                gpu.storage_buffer("flow depth forward", n * 8),
+                gpu.storage_buffer("flow depth backward", n * 8),
+            ]);
+        }
         gpu.queue
             .write_buffer(&io.luma[0], 0, bytemuck::cast_slice(&luma_a));
         gpu.queue
@@ -1835,6 +1923,11 @@ impl Renderer {
             // on a wrong answer), so below 1/e it marks weak texture as much as occlusion: the
             // masks come from the plain forward–backward check instead.
             consistency: Some([&io.consistency[0], &io.consistency[1]]),
+            depth: io
+                .depth
+                .as_ref()
+                .filter(|_| params.depth_fill)
+                .map(|[f, b]| [f, b]),
         };
         passes.record_into(
             gpu,
@@ -1852,6 +1945,14 @@ impl Renderer {
         // The results first: their readback is what fails on a GPU error (the timer's only warns).
         let forward = to_flow(width, height, gpu.read_buffer(&io.flow[0])?);
         let backward = to_flow(width, height, gpu.read_buffer(&io.flow[1])?);
+        let (depth_forward, depth_backward) = match io.depth.as_ref().filter(|_| params.depth_fill)
+        {
+            Some([f, b]) => (
+                Some(to_flow(width, height, gpu.read_buffer(f)?)),
+                Some(to_flow(width, height, gpu.read_buffer(b)?)),
+            ),
+            None => (None, None),
+        };
         let timings = io.timer.results(gpu);
         let read_conf = |d: usize| -> Result<Vec<f32>> {
             let mut c: Vec<f32> = gpu.read_buffer(&io.confidence[d])?;
@@ -1865,6 +1966,8 @@ impl Renderer {
             Ok(mask_below_threshold(&c, width, height))
         };
         Ok(FlowOutput {
+            depth_forward,
+            depth_backward,
             occlusion_forward: occlusion(0)?,
             occlusion_backward: occlusion(1)?,
             forward,
@@ -1886,6 +1989,8 @@ struct HostIo {
     confidence: [wgpu::Buffer; 2],
     /// The occlusion masks' forward–backward agreement ([`FlowTargets::consistency`]).
     consistency: [wgpu::Buffer; 2],
+    /// The depth fill's flows ([`FlowTargets::depth`]), made on the first call that asks.
+    depth: Option<[wgpu::Buffer; 2]>,
     timer: Timer,
 }
 
@@ -1911,6 +2016,7 @@ impl HostIo {
                 gpu.storage_buffer("flow colour B", n * 16),
             ],
             flow,
+            depth: None,
             confidence: [
                 gpu.storage_buffer("flow confidence forward", n * 4),
                 gpu.storage_buffer("flow confidence backward", n * 4),
@@ -1923,6 +2029,10 @@ impl HostIo {
 
 /// Confidence exp(−(e/threshold)²) below 1/e means e > threshold: the pixel counts occluded.
 pub const OCCLUDED_BELOW: f32 = 0.367_879_44;
+
+/// The depth fill's reliable donors ([`FlowParams::depth_fill`]) have a check of at least this
+/// (`RELIABLE_FROM` in shaders/flow_occlusion_fill.wgsl): e below 0.23 of the threshold.
+pub const FILL_RELIABLE_FROM: f32 = 0.95;
 
 /// `true` where a per-pixel check value (a confidence, or the plain forward–backward agreement)
 /// is below [`OCCLUDED_BELOW`].

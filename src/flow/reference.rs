@@ -320,24 +320,43 @@ pub fn cpu_occlusion_check(
 
 /// The occlusion fill of shaders/flow_occlusion_fill.wgsl after [`cpu_occlusion_check`] of both
 /// directions: `[A→B, B→A]` filled, from the final flows and the RGBA colours of A and B, with
-/// the GPU's order of directions and its tie rule.
+/// the GPU's order of directions and its tie rule. With `reliable_first` (the depth fill,
+/// [`super::FlowParams::depth_fill`]) each direction also offers its first reliable pixel (check
+/// at least [`super::FILL_RELIABLE_FROM`], match inside the image), and a reliable donor beats
+/// any other, then the nearest colour.
 pub fn cpu_occlusion_fill(
     flows: [&[[f32; 2]]; 2],
     colours: [&[[f32; 4]]; 2],
     w: u32,
     h: u32,
     fb_threshold: f32,
+    reliable_first: bool,
 ) -> [Vec<[f32; 2]>; 2] {
     let radius = super::occlusion_fill_params(w, h).radius as i64;
     let idx = |x: i64, y: i64| (y * w as i64 + x) as usize;
-    let masks = cpu_occlusion_check(flows, w, h, fb_threshold).map(|check| {
+    let checks = cpu_occlusion_check(flows, w, h, fb_threshold);
+    let masks = checks.each_ref().map(|check| {
         check
-            .into_iter()
-            .map(|c| c < super::OCCLUDED_BELOW)
+            .iter()
+            .map(|&c| c < super::OCCLUDED_BELOW)
+            .collect::<Vec<_>>()
+    });
+    // The check is 1 where the match leaves the image; the GPU's consistency there is 0, and
+    // such a pixel is no reliable donor.
+    let reliables = [0, 1].map(|d| {
+        (0..h as i64)
+            .flat_map(|y| (0..w as i64).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let v = flows[d][idx(x, y)];
+                let (qx, qy) = (x as f32 + 0.5 + v[0], y as f32 + 0.5 + v[1]);
+                reliable_first
+                    && inside_image(qx, qy, w, h)
+                    && checks[d][idx(x, y)] >= super::FILL_RELIABLE_FROM
+            })
             .collect::<Vec<_>>()
     });
     [0, 1].map(|d| {
-        let (flow, colour, mask) = (flows[d], colours[d], &masks[d]);
+        let (flow, colour, mask, reliable) = (flows[d], colours[d], &masks[d], &reliables[d]);
         let mut out = flow.to_vec();
         for y in 0..h as i64 {
             for x in 0..w as i64 {
@@ -346,7 +365,8 @@ pub fn cpu_occlusion_fill(
                     continue;
                 }
                 let own = colour[i];
-                let mut best: Option<(f32, [f32; 2])> = None;
+                // (reliable, colour distance, flow) of the held donor.
+                let mut best: Option<(bool, f32, [f32; 2])> = None;
                 for (dx, dy) in [
                     (1, 0),
                     (-1, 0),
@@ -357,23 +377,29 @@ pub fn cpu_occlusion_fill(
                     (1, -1),
                     (-1, 1),
                 ] {
-                    let found = (1..=radius)
+                    let mut line = (1..=radius)
                         .map(|k| (x + dx * k, y + dy * k))
                         .take_while(|&(px, py)| {
                             px >= 0 && py >= 0 && px < w as i64 && py < h as i64
                         })
-                        .map(|(px, py)| idx(px, py))
-                        .find(|&j| !mask[j]);
-                    if let Some(j) = found {
+                        .map(|(px, py)| idx(px, py));
+                    let first_reliable = line.clone().find(|&j| reliable[j]);
+                    let first_clear = line.find(|&j| !mask[j]);
+                    for (j, is_reliable) in [(first_reliable, true), (first_clear, false)] {
+                        let Some(j) = j else { continue };
                         let c = colour[j];
                         let distance =
                             (c[0] - own[0]).abs() + (c[1] - own[1]).abs() + (c[2] - own[2]).abs();
-                        if best.is_none_or(|(b, _)| distance < b) {
-                            best = Some((distance, flow[j]));
+                        let better = best.is_none_or(|(held_reliable, b, _)| {
+                            (is_reliable && !held_reliable)
+                                || (is_reliable == held_reliable && distance < b)
+                        });
+                        if better {
+                            best = Some((is_reliable, distance, flow[j]));
                         }
                     }
                 }
-                if let Some((_, v)) = best {
+                if let Some((_, _, v)) = best {
                     out[i] = v;
                 }
             }

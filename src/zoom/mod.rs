@@ -79,6 +79,8 @@ pub struct ZoomParams {
     /// reach or pass its surface. Raised to s where it is smaller.
     pub max_magnification: f32,
     /// Smallest fraction of the pixels a parallax layer must hold to get its own threshold.
+    /// A pole of a few pixels across the frame holds well under 1 %: at 1 % `thin`'s pole and
+    /// wire shared a layer whenever the flow beside them was clean (README).
     pub min_layer_fraction: f32,
     /// Members of a layer count towards a pixel's smoothed parallax only within
     /// max(`agree_px`, `agree_rel` · |p|) of its own parallax p (and the plane fit stays within
@@ -104,7 +106,7 @@ impl Default for ZoomParams {
             smooth_radius: None,
             centre_radius: None,
             max_magnification: 8.0,
-            min_layer_fraction: 0.01,
+            min_layer_fraction: 0.005,
             // Until stop 33 the views' depth-test tolerance (2 px, 10 %), which is meant to
             // blend the splats of one surface; the smoothing is there to keep surfaces apart.
             agree_px: 1.25,
@@ -424,7 +426,38 @@ impl Renderer {
         params: &ZoomParams,
         view_params: &ViewParams,
     ) -> Result<ZoomOutput> {
+        self.zoom_from_flow_and_depth(
+            a,
+            b,
+            [flow_ab, flow_ba],
+            None,
+            [conf_ab, conf_ba],
+            params,
+            view_params,
+        )
+    }
+
+    /// [`Renderer::zoom_from_flow`] with the parallax along the baseline (the depth layers and
+    /// the nearness) taken from `depth`, flows whose occluded pixels were filled for depth
+    /// ([`crate::flow::FlowParams::depth_fill`]), where given. The baseline direction and where
+    /// the pixels move and splat still come from `flows`: at s = 1 the close-up is the view at t
+    /// of `flows`, and on a pair with little motion (few pixels vote for the direction) the few
+    /// pixels the depth fill changes do not turn the baseline.
+    #[allow(clippy::too_many_arguments)]
+    pub fn zoom_from_flow_and_depth(
+        &self,
+        a: &Image,
+        b: &Image,
+        [flow_ab, flow_ba]: [&FlowField; 2],
+        depth: Option<[&FlowField; 2]>,
+        [conf_ab, conf_ba]: [Option<&[f32]>; 2],
+        params: &ZoomParams,
+        view_params: &ViewParams,
+    ) -> Result<ZoomOutput> {
         crate::views::check_flow_inputs(a, b, flow_ab, flow_ba, conf_ab, conf_ba)?;
+        if let Some([dab, dba]) = depth {
+            crate::views::check_flow_inputs(a, b, dab, dba, conf_ab, conf_ba)?;
+        }
         let (w, h) = (a.width, a.height);
         params.validate(w, h)?;
         view_params.validate()?;
@@ -440,6 +473,12 @@ impl Renderer {
         let uploaded =
             crate::views::UploadedInputs::new(gpu, a, b, [flow_ab, flow_ba], [conf_ab, conf_ba]);
         let (fab, fba) = (&uploaded.flow_ab, &uploaded.flow_ba);
+        let depth_buffers = depth
+            .map(|flows| flows.map(|f| gpu.storage_buffer_init("zoom depth flow", &f.vectors)));
+        let (pab, pba) = match &depth_buffers {
+            Some([ab, ba]) => (ab, ba),
+            None => (fab, fba),
+        };
         let (cab, cba) = (&uploaded.conf_ab, &uploaded.conf_ba);
 
         let mut base = ZoomPassParams {
@@ -493,7 +532,7 @@ impl Renderer {
             &mut enc,
             "zoom_parallax",
             &zp.parallax,
-            &[&u, fab, fba, &parallax, &par_hist],
+            &[&u, pab, pba, &parallax, &par_hist],
             (w, h, 2),
         );
         gpu.queue.submit([enc.finish()]);
@@ -948,7 +987,11 @@ pub fn zoom_rows(
     let flow = match estimated {
         Some(f) => f,
         None => {
-            owned = renderer.flow(a, b, flow_params)?;
+            let with_depth = FlowParams {
+                depth_fill: true,
+                ..flow_params.clone()
+            };
+            owned = renderer.flow(a, b, &with_depth)?;
             &owned
         }
     };
@@ -961,13 +1004,15 @@ pub fn zoom_rows(
             ..Default::default()
         };
         let started = Instant::now();
-        let est = renderer.zoom_from_flow(
+        let est = renderer.zoom_from_flow_and_depth(
             a,
             b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
+            [&flow.forward, &flow.backward],
+            flow.depth(),
+            [
+                Some(&flow.confidence_forward),
+                Some(&flow.confidence_backward),
+            ],
             &params,
             view_params,
         )?;
