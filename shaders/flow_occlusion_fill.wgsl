@@ -28,8 +28,9 @@
 // most a fixed number of times, whatever the flows. The directions are offered in the order of
 // src/flow/reference.rs `cpu_occlusion_fill` (rows +x then −x, columns +y then −y, (1, 1),
 // (−1, −1), (1, −1), (−1, 1)), one dispatch after the other, and a later one replaces the held
-// pixel only where its colour is strictly nearer, the reference's tie rule, so the result is the
-// same.
+// pixel only where its colour is strictly nearer (in the depth fill: where it is reliable and the
+// held one is not, or as reliable and strictly nearer), the reference's tie rule, so the result
+// is the same.
 // Each pixel lies on one line of each family and one segment of it, so no two invocations of a
 // dispatch write the same pixel.
 #import common
