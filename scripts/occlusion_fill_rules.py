@@ -18,6 +18,7 @@ has the true flow, it prints each rule's mean error on the pixels it fills (A->B
 Rules:
   colour         the pipeline's: the clear pixel of the nearest colour (sum of |dR|+|dG|+|dB|)
   reliable       the reliable pixel of the nearest colour, the colour rule where none is reliable
+                 (the pipeline's depth fill, FlowParams::depth_fill, which the close-up uses)
   union_P        nearest colour among both sets, a clear pixel's distance counted P higher
   oracle_clear   the clear pixel nearest the true flow (needs the truth; the ceiling of a rule)
   oracle_reliable  the same among the reliable pixels
@@ -34,32 +35,15 @@ import sys
 import numpy as np
 from PIL import Image
 
-FLO_TAG = 202021.25
+# The same folder's .flo reader and writer.
+from zoom_flow_ablation import read_flo, write_flo
+
 # shaders/flow_occlusion_fill.wgsl's OCCLUDED_BELOW: exp(-1), an error above the threshold.
 OCCLUDED_BELOW = float(np.exp(-1.0))
 RELIABLE_FROM = 0.95
 FB_THRESHOLD = 1.0
 # The GPU's order of directions, whose first strict minimum wins a tie.
 DIRECTIONS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (-1, -1), (1, -1), (-1, 1)]
-
-
-def read_flo(path):
-    with open(path, "rb") as f:
-        if np.frombuffer(f.read(4), np.float32)[0] != FLO_TAG:
-            sys.exit(f"{path}: not a .flo file")
-        w, h = np.frombuffer(f.read(8), np.int32)
-        data = np.frombuffer(f.read(), np.float32)
-    if data.size != w * h * 2:
-        sys.exit(f"{path}: {data.size} values for {w}x{h}")
-    return data.reshape(h, w, 2).copy()
-
-
-def write_flo(path, flow):
-    h, w, _ = flow.shape
-    with open(path, "wb") as f:
-        f.write(np.float32(FLO_TAG).tobytes())
-        f.write(np.int32([w, h]).tobytes())
-        f.write(flow.astype(np.float32).tobytes())
 
 
 def read_rgb(path):

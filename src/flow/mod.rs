@@ -1474,18 +1474,14 @@ impl FlowPasses {
             // Straight into the targets: the fill reads the final flows and writes every pixel.
             let fills = params.occlusion_fill.then(|| {
                 [0, 1].map(|d| {
-                    let buffers = [
+                    let prefill = output_buffers(&res.dirs[d]).0;
+                    let buffers = occ.fill_bindings(
+                        d,
                         &occ.fill_params,
-                        output_buffers(&res.dirs[d]).0,
-                        &occ.consistency[d],
+                        prefill,
                         targets.colour[d],
                         flows[d],
-                        &occ.occluded[d],
-                        &occ.nearest[d],
-                        &occ.spans[d],
-                        &occ.lists[d],
-                        &occ.args[d],
-                    ];
+                    );
                     let bind =
                         |pipeline| gpu.bind_buffers("flow occlusion fill", pipeline, &buffers);
                     (
@@ -1541,20 +1537,7 @@ impl FlowPasses {
                     pass.set_bind_group(0, mark, &[]);
                     pass.dispatch_workgroups_indirect(dispatch, 0);
                 }
-                // Family by family (each dispatch sees the previous one's writes): the order of
-                // the directions is the tie rule.
-                for (f, (pipeline, &(lines, segments))) in self
-                    .occlusion_scans
-                    .iter()
-                    .zip(&occ.scan_groups)
-                    .enumerate()
-                {
-                    pass.set_pipeline(pipeline);
-                    for (_, scans) in fills {
-                        pass.set_bind_group(0, &scans[f], &[]);
-                        pass.dispatch_workgroups(lines, segments, 1);
-                    }
-                }
+                self.record_scans(&mut pass, occ, [&fills[0].1, &fills[1].1]);
                 drop(pass);
                 if let Some(depth) = targets.depth {
                     // The same occluded pixels (classify's marks, spans and list stand), scanned
@@ -1563,18 +1546,13 @@ impl FlowPasses {
                         let prefill = output_buffers(&res.dirs[d]).0;
                         encoder.copy_buffer_to_buffer(prefill, 0, depth[d], 0, n * 8);
                         encoder.clear_buffer(&occ.nearest[d], 0, None);
-                        let buffers = [
+                        let buffers = occ.fill_bindings(
+                            d,
                             &occ.depth_fill_params,
                             prefill,
-                            &occ.consistency[d],
                             targets.colour[d],
                             depth[d],
-                            &occ.occluded[d],
-                            &occ.nearest[d],
-                            &occ.spans[d],
-                            &occ.lists[d],
-                            &occ.args[d],
-                        ];
+                        );
                         self.occlusion_scans
                             .each_ref()
                             .map(|pipeline| gpu.bind_buffers("flow depth fill", pipeline, &buffers))
@@ -1584,18 +1562,7 @@ impl FlowPasses {
                         label: Some(label),
                         timestamp_writes: timer.and_then(|t| t.pass_writes(label)),
                     });
-                    for (f, (pipeline, &(lines, segments))) in self
-                        .occlusion_scans
-                        .iter()
-                        .zip(&occ.scan_groups)
-                        .enumerate()
-                    {
-                        pass.set_pipeline(pipeline);
-                        for direction in &scans {
-                            pass.set_bind_group(0, &direction[f], &[]);
-                            pass.dispatch_workgroups(lines, segments, 1);
-                        }
-                    }
+                    self.record_scans(&mut pass, occ, [&scans[0], &scans[1]]);
                 }
             }
         }
@@ -1618,6 +1585,58 @@ impl FlowPasses {
             encoder.copy_buffer_to_buffer(c, 0, confs[d], 0, n * 4);
         }
         Ok(())
+    }
+}
+
+impl FlowPasses {
+    /// The occlusion fill's scans of both directions, family by family (each dispatch sees the
+    /// previous one's writes): the order of the directions is the tie rule. `scans`: per
+    /// direction, the bind group of each family's pipeline.
+    fn record_scans(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        occ: &OcclusionResources,
+        scans: [&[wgpu::BindGroup; 4]; 2],
+    ) {
+        for (f, (pipeline, &(lines, segments))) in self
+            .occlusion_scans
+            .iter()
+            .zip(&occ.scan_groups)
+            .enumerate()
+        {
+            pass.set_pipeline(pipeline);
+            for direction in scans {
+                pass.set_bind_group(0, &direction[f], &[]);
+                pass.dispatch_workgroups(lines, segments, 1);
+            }
+        }
+    }
+}
+
+impl OcclusionResources {
+    /// shaders/flow_occlusion_fill.wgsl's bindings for direction `d`, in its order: `uniform`
+    /// (the views' fill's parameters or the depth fill's), the flows before the fill, the
+    /// colours it compares and the buffer it fills.
+    fn fill_bindings<'a>(
+        &'a self,
+        d: usize,
+        uniform: &'a wgpu::Buffer,
+        prefill: &'a wgpu::Buffer,
+        colour: &'a wgpu::Buffer,
+        filled: &'a wgpu::Buffer,
+    ) -> [&'a wgpu::Buffer; 10] {
+        [
+            uniform,
+            prefill,
+            &self.consistency[d],
+            colour,
+            filled,
+            &self.occluded[d],
+            &self.nearest[d],
+            &self.spans[d],
+            &self.lists[d],
+            &self.args[d],
+        ]
     }
 }
 
