@@ -1566,12 +1566,6 @@ impl FlowPasses {
                 }
             }
         }
-        if let (false, Some(depth)) = (params.occlusion_fill, targets.depth) {
-            for (d, target) in depth.iter().enumerate() {
-                let prefill = output_buffers(&res.dirs[d]).0;
-                encoder.copy_buffer_to_buffer(prefill, 0, target, 0, n * 8);
-            }
-        }
         if let Some(consistency) = targets.consistency {
             for (src, dst) in res.occlusion.consistency.iter().zip(consistency) {
                 encoder.copy_buffer_to_buffer(src, 0, dst, 0, n * 4);
@@ -1581,6 +1575,10 @@ impl FlowPasses {
             let (f, c) = output_buffers(&res.dirs[d]);
             if !params.occlusion_fill {
                 encoder.copy_buffer_to_buffer(f, 0, flows[d], 0, n * 8);
+                // Nothing filled: the depth flows are the unfilled ones too.
+                if let Some(depth) = targets.depth {
+                    encoder.copy_buffer_to_buffer(f, 0, depth[d], 0, n * 8);
+                }
             }
             encoder.copy_buffer_to_buffer(c, 0, confs[d], 0, n * 4);
         }
