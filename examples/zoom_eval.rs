@@ -7,11 +7,14 @@
 //! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off, ZOOM_NO_DEPTH_FILL=1 its
 //! depth fill (the parallax then comes from the views' flows). ZOOM_THRESHOLDS=1 prints
 //! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
-//! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`), their confidences and each
-//! close-up's smoothed parallax of A (`.f32`: raw little-endian f32, row-major).
+//! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`; the depth fill's as
+//! `<scene>_depth01.flo`, `<scene>_depth10.flo`), their confidences and each close-up's smoothed
+//! parallax of A (`.f32`: raw little-endian f32, row-major).
 //! ZOOM_FLO_DIR=DIR drives the estimated close-ups with DIR's `<scene>_01.flo` and
-//! `<scene>_10.flo` instead (the pipeline's confidence is kept), so that a flow modified
-//! elsewhere can be scored in the same model.
+//! `<scene>_10.flo` instead (the pipeline's confidence is kept), and their parallax with DIR's
+//! depth flows where it holds them (else with the same two), so that a flow modified elsewhere
+//! can be scored in the same model. ZOOM_NO_CONF=1 drives the estimated close-ups without the
+//! flow's confidence, as the true flow's are.
 use closeup::align::RegisterMode;
 use closeup::eval::scene_eval::SceneData;
 use closeup::eval::{psnr, simple_magnify};
@@ -96,6 +99,10 @@ fn main() -> anyhow::Result<()> {
             let f = &pair.flow;
             closeup::io::write_flo(dump_dir.join(format!("{name}_01.flo")), &f.forward)?;
             closeup::io::write_flo(dump_dir.join(format!("{name}_10.flo")), &f.backward)?;
+            if let Some([depth_ab, depth_ba]) = f.depth() {
+                closeup::io::write_flo(dump_dir.join(format!("{name}_depth01.flo")), depth_ab)?;
+                closeup::io::write_flo(dump_dir.join(format!("{name}_depth10.flo")), depth_ba)?;
+            }
             write_f32(
                 &dump_dir.join(format!("{name}_conf01.f32")),
                 &f.confidence_forward,
@@ -109,9 +116,17 @@ fn main() -> anyhow::Result<()> {
             let dir = std::path::Path::new(&dir);
             pair.flow.forward = closeup::io::read_flo(dir.join(format!("{name}_01.flo")))?;
             pair.flow.backward = closeup::io::read_flo(dir.join(format!("{name}_10.flo")))?;
-            // The files drive the parallax too.
-            pair.flow.depth_forward = None;
-            pair.flow.depth_backward = None;
+            // The files drive the parallax too, unless the folder holds depth flows of its own.
+            let depth = |d: &str| -> anyhow::Result<Option<closeup::types::FlowField>> {
+                let path = dir.join(format!("{name}_depth{d}.flo"));
+                Ok(if path.exists() {
+                    Some(closeup::io::read_flo(path)?)
+                } else {
+                    None
+                })
+            };
+            pair.flow.depth_forward = depth("01")?;
+            pair.flow.depth_backward = depth("10")?;
         }
         let flow = &pair.flow;
         let flow_s = started.elapsed().as_secs_f64();
@@ -137,10 +152,14 @@ fn main() -> anyhow::Result<()> {
                 b,
                 [&flow.forward, &flow.backward],
                 flow.depth(),
-                [
-                    Some(&flow.confidence_forward),
-                    Some(&flow.confidence_backward),
-                ],
+                if std::env::var_os("ZOOM_NO_CONF").is_some() {
+                    [None, None]
+                } else {
+                    [
+                        Some(&flow.confidence_forward),
+                        Some(&flow.confidence_backward),
+                    ]
+                },
                 &p,
                 &vp,
             )?;
