@@ -8,7 +8,10 @@ use closeup::eval::{psnr, simple_magnify};
 use closeup::flow::FlowParams;
 use closeup::scene::{render_scene, RenderedScene};
 use closeup::views::ViewParams;
-use closeup::zoom::{cpu_smoothed_parallax, ZoomOutput, ZoomParams};
+use closeup::zoom::{
+    cpu_parallax_histogram, cpu_smoothed_parallax, layer_thresholds, ZoomOutput, ZoomParams,
+    HIST_STEPS, PARALLAX_BINS,
+};
 use closeup::Image;
 
 const W: u32 = 160;
@@ -210,6 +213,70 @@ fn gpu_smoothed_parallax_matches_reference() {
         "the agreement test changed only {kept_apart} of {} parallaxes",
         2 * n
     );
+}
+
+/// The GPU's parallax histogram against `cpu_parallax_histogram`, through the thresholds the
+/// host reads from it, on `thin` at 320×240 with estimated flow: its 1–2 px poles and wires are
+/// nearly all boundary, where the flow blends their motion with the background's, so that the
+/// ramps the histogram counts at a sixteenth are many there. The poles must make a layer.
+#[test]
+fn gpu_parallax_histogram_matches_reference() {
+    let r = common::renderer();
+    let s = render_scene("thin", 320, 240).expect("render scene");
+    let (a, b) = (&s.views[0], &s.views[4]);
+    let flow = r.flow(a, b, &FlowParams::default()).expect("flow");
+    let params = ZoomParams::default();
+    let out = r
+        .zoom_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            &params,
+            &ViewParams::default(),
+        )
+        .expect("close-up");
+    let range = flow
+        .forward
+        .vectors
+        .iter()
+        .chain(&flow.backward.vectors)
+        .map(|v| (v[0] * v[0] + v[1] * v[1]).sqrt())
+        .fold(0.0f32, f32::max);
+    let counts = cpu_parallax_histogram(
+        &flow.forward,
+        &flow.backward,
+        out.direction,
+        range,
+        PARALLAX_BINS,
+    );
+    let pixels = 2 * flow.forward.vectors.len() as u64;
+    let total: u64 = counts.iter().map(|&c| u64::from(c)).sum();
+    let steps = u64::from(HIST_STEPS);
+    let ramps = (pixels * steps - total) / (steps - 1);
+    assert!(
+        ramps > pixels / 100,
+        "only {ramps} of {pixels} pixels lie on ramps between surfaces"
+    );
+    let reference = layer_thresholds(&counts, -range, range, params.min_layer_fraction);
+    assert!(!out.thresholds.is_empty(), "the poles make no layer");
+    assert_eq!(
+        out.thresholds.len(),
+        reference.len(),
+        "{:?} vs {reference:?}",
+        out.thresholds
+    );
+    // The largest |F| is the GPU's length(), which may differ from the host's in the last bit.
+    let bin = 2.0 * range / PARALLAX_BINS as f32;
+    for (g, c) in out.thresholds.iter().zip(&reference) {
+        assert!(
+            (g - c).abs() <= 2.0 * bin,
+            "GPU vs reference thresholds: {:?} vs {reference:?}",
+            out.thresholds
+        );
+    }
 }
 
 #[test]

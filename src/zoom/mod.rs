@@ -38,7 +38,15 @@ const DIR_BINS: usize = 256;
 /// `DIR_MIN_FLOW`).
 const DIR_MIN_FLOW: f32 = 0.5;
 /// Bins of the parallax histograms over [−max |F|, max |F|].
-const PARALLAX_BINS: u32 = 4096;
+pub const PARALLAX_BINS: u32 = 4096;
+/// Weight of a pixel in the parallax histogram off any ramp between two surfaces; one on a ramp
+/// (keep in sync with `HIST_STEPS` in shaders/zoom_parallax.wgsl). At most 2 · 16 a pixel, so a
+/// u32 bin holds every pixel of the largest image the device admits.
+pub const HIST_STEPS: u32 = 16;
+/// The step (px) that a ramp pixel's parallax clears above one opposite neighbour's and below
+/// the other's: the histogram's blur in [`layer_thresholds`] (keep in sync with `RAMP_STEP_PX`
+/// in shaders/zoom_parallax.wgsl).
+const RAMP_STEP_PX: f32 = 0.25;
 /// At most this many layer thresholds (8 layers) fit the uniform block.
 const MAX_THRESHOLDS: usize = 8;
 /// A valley between two parallax peaks separates layers when the smoothed histogram there falls
@@ -307,9 +315,44 @@ pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
     Some(hi)
 }
 
+/// Plain-Rust reference of the parallax histogram of shaders/zoom_parallax.wgsl: A's pixels'
+/// F_AB·d and B's −F_BA·d in `bins` bins over [−`range`, `range`], each pixel counting
+/// `HIST_STEPS`, or one where its parallax lies between those of two opposite neighbours (row,
+/// column or diagonal; the border replicated) by more than `RAMP_STEP_PX` on both sides.
+pub fn cpu_parallax_histogram(
+    flow_ab: &FlowField,
+    flow_ba: &FlowField,
+    direction: [f32; 2],
+    range: f32,
+    bins: u32,
+) -> Vec<u32> {
+    let (w, h) = (flow_ab.width as i32, flow_ab.height as i32);
+    let mut counts = vec![0u32; bins as usize];
+    let (lo, hi) = (-range, range);
+    for (flow, sign) in [(flow_ab, 1.0f32), (flow_ba, -1.0)] {
+        let at = |x: i32, y: i32| {
+            let v = flow.vectors[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+            sign * v[0] * direction[0] + sign * v[1] * direction[1]
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let p = at(x, y);
+                let ramp = [(1, 0), (0, 1), (1, 1), (1, -1)].iter().any(|&(ox, oy)| {
+                    let (a, b) = (at(x - ox, y - oy), at(x + ox, y + oy));
+                    p - a.min(b) > RAMP_STEP_PX && a.max(b) - p > RAMP_STEP_PX
+                });
+                let f = (p - lo) / (hi - lo).max(1.0e-6) * bins as f32;
+                let bin = f.clamp(0.0, bins as f32 - 1.0) as usize;
+                counts[bin] += if ramp { 1 } else { HIST_STEPS };
+            }
+        }
+    }
+    counts
+}
+
 /// Thresholds between depth layers from the parallax histogram: the deepest point between each
 /// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
-/// `min_fraction` of the pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak,
+/// `min_fraction` of the (weighted) pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak,
 /// after dropping the wiggles (`WIGGLE_FLOOR`). At most `MAX_THRESHOLDS` (8; the deepest
 /// valleys), ascending.
 pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
