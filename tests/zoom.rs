@@ -5,7 +5,7 @@
 mod common;
 
 use closeup::eval::{psnr, simple_magnify};
-use closeup::flow::FlowParams;
+use closeup::flow::{FlowOutput, FlowParams};
 use closeup::scene::{render_scene, RenderedScene};
 use closeup::views::ViewParams;
 use closeup::zoom::{
@@ -34,6 +34,22 @@ fn gt_zoom(s: &RenderedScene, params: &ZoomParams) -> ZoomOutput {
             &ViewParams::default(),
         )
         .expect("close-up from ground-truth flow")
+}
+
+/// A close-up from estimated flow, its confidence the smoothing's weights.
+fn estimated_zoom(a: &Image, b: &Image, flow: &FlowOutput, params: &ZoomParams) -> ZoomOutput {
+    common::renderer()
+        .zoom_from_flow(
+            a,
+            b,
+            &flow.forward,
+            &flow.backward,
+            Some(&flow.confidence_forward),
+            Some(&flow.confidence_backward),
+            params,
+            &ViewParams::default(),
+        )
+        .expect("close-up from estimated flow")
 }
 
 /// A close-up from hand-made images and their exact flows (confidence 1).
@@ -143,19 +159,7 @@ fn gpu_smoothed_parallax_matches_reference() {
         agree_rel: 0.005,
         ..ZoomParams::default()
     };
-    let view_params = ViewParams::default();
-    let out = r
-        .zoom_from_flow(
-            a,
-            b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
-            &params,
-            &view_params,
-        )
-        .expect("close-up");
+    let out = estimated_zoom(a, b, &flow, &params);
     assert!(
         !out.thresholds.is_empty(),
         "layers has several depth layers"
@@ -226,18 +230,7 @@ fn gpu_parallax_histogram_matches_reference() {
     let (a, b) = (&s.views[0], &s.views[4]);
     let flow = r.flow(a, b, &FlowParams::default()).expect("flow");
     let params = ZoomParams::default();
-    let out = r
-        .zoom_from_flow(
-            a,
-            b,
-            &flow.forward,
-            &flow.backward,
-            Some(&flow.confidence_forward),
-            Some(&flow.confidence_backward),
-            &params,
-            &ViewParams::default(),
-        )
-        .expect("close-up");
+    let out = estimated_zoom(a, b, &flow, &params);
     let range = flow
         .forward
         .vectors

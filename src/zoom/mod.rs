@@ -40,8 +40,8 @@ const DIR_MIN_FLOW: f32 = 0.5;
 /// Bins of the parallax histograms over [−max |F|, max |F|].
 pub const PARALLAX_BINS: u32 = 4096;
 /// Weight of a pixel in the parallax histogram off any ramp between two surfaces; one on a ramp
-/// (keep in sync with `HIST_STEPS` in shaders/zoom_parallax.wgsl). At most 2 · 16 a pixel, so a
-/// u32 bin holds every pixel of the largest image the device admits.
+/// (keep in sync with `HIST_STEPS` in shaders/zoom_parallax.wgsl). At most 2 · 16 a pixel (A's
+/// and B's): a u32 bin overflows only past 134 million pixels, all of one parallax.
 pub const HIST_STEPS: u32 = 16;
 /// The step (px) that a ramp pixel's parallax clears above one opposite neighbour's and below
 /// the other's: the histogram's blur in [`layer_thresholds`] (keep in sync with `RAMP_STEP_PX`
@@ -352,9 +352,9 @@ pub fn cpu_parallax_histogram(
 
 /// Thresholds between depth layers from the parallax histogram: the deepest point between each
 /// two neighbouring peaks of the smoothed histogram, where both peaks hold at least
-/// `min_fraction` of the (weighted) pixels and the valley is below `VALLEY_DEPTH` (0.7) of the lower peak,
-/// after dropping the wiggles (`WIGGLE_FLOOR`). At most `MAX_THRESHOLDS` (8; the deepest
-/// valleys), ascending.
+/// `min_fraction` of the (weighted) pixels and the valley is below `VALLEY_DEPTH` (0.7) of the
+/// lower peak, after dropping the wiggles (`WIGGLE_FLOOR`). At most `MAX_THRESHOLDS` (8; the
+/// deepest valleys), ascending.
 pub fn layer_thresholds(counts: &[u32], lo: f32, hi: f32, min_fraction: f32) -> Vec<f32> {
     let k = counts.len();
     let total: f64 = counts.iter().map(|&c| c as f64).sum();
