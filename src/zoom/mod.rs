@@ -315,9 +315,18 @@ pub fn histogram_median(counts: &[u32], lo: f32, hi: f32) -> Option<f32> {
     Some(hi)
 }
 
-/// Plain-Rust reference of the parallax histogram of shaders/zoom_parallax.wgsl: A's pixels'
-/// F_AB·d and B's −F_BA·d in `bins` bins over [−`range`, `range`], each pixel counting
-/// `HIST_STEPS`, or one where its parallax lies between those of two opposite neighbours (row,
+/// Parallax along `direction` as shaders/zoom_parallax.wgsl computes it: A's pixels' F_AB·d,
+/// then B's −F_BA·d.
+fn cpu_parallax(flow_ab: &FlowField, flow_ba: &FlowField, direction: [f32; 2]) -> Vec<f32> {
+    let along = |v: [f32; 2]| v[0] * direction[0] + v[1] * direction[1];
+    let a = flow_ab.vectors.iter().map(|&v| along(v));
+    let b = flow_ba.vectors.iter().map(|&v| along([-v[0], -v[1]]));
+    a.chain(b).collect()
+}
+
+/// Plain-Rust reference of the parallax histogram of shaders/zoom_parallax.wgsl: the parallax of
+/// [`cpu_parallax`] in `bins` bins over [−`range`, `range`], each pixel counting `HIST_STEPS`, or
+/// one where its parallax lies between those of two opposite neighbours of its image (row,
 /// column or diagonal; the border replicated) by more than `RAMP_STEP_PX` on both sides.
 pub fn cpu_parallax_histogram(
     flow_ab: &FlowField,
@@ -327,13 +336,11 @@ pub fn cpu_parallax_histogram(
     bins: u32,
 ) -> Vec<u32> {
     let (w, h) = (flow_ab.width as i32, flow_ab.height as i32);
+    let parallax = cpu_parallax(flow_ab, flow_ba, direction);
     let mut counts = vec![0u32; bins as usize];
     let (lo, hi) = (-range, range);
-    for (flow, sign) in [(flow_ab, 1.0f32), (flow_ba, -1.0)] {
-        let at = |x: i32, y: i32| {
-            let v = flow.vectors[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
-            sign * v[0] * direction[0] + sign * v[1] * direction[1]
-        };
+    for plane in parallax.chunks_exact((w * h) as usize) {
+        let at = |x: i32, y: i32| plane[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
         for y in 0..h {
             for x in 0..w {
                 let p = at(x, y);
@@ -828,13 +835,7 @@ pub fn cpu_smoothed_parallax(
     const CONF_FLOOR: f32 = 0.01;
     let (w, h) = (flow_ab.width as usize, flow_ab.height as usize);
     let n = w * h;
-    let mut parallax = vec![0.0f32; 2 * n];
-    for i in 0..n {
-        let a = flow_ab.vectors[i];
-        let b = flow_ba.vectors[i];
-        parallax[i] = a[0] * direction[0] + a[1] * direction[1];
-        parallax[n + i] = -b[0] * direction[0] + -b[1] * direction[1];
-    }
+    let parallax = cpu_parallax(flow_ab, flow_ba, direction);
     let raw: Vec<u32> = parallax
         .iter()
         .map(|&p| thresholds.iter().filter(|&&t| p > t).count() as u32)
