@@ -9,11 +9,15 @@
 //
 // With `reliable_first` the scans fill a second time, for the close-up's depth: each direction
 // offers its first *reliable* pixel (check at least RELIABLE_FROM) as well, and a reliable donor
-// beats any other, then the nearest colour. The pixels right beside an occluded band pass the
-// check barely, with a flow the smoothing smeared across the edge; the first reliable one is a
-// little farther in, on the surface itself. The views keep the first fill: a wire's pixel finds
-// no reliable pixel of the wire along the eight lines, takes the background's flow and breaks
-// the wire in the views, while in the close-up's parallax the band's pixels matter more.
+// counts as RELIABLE_BONUS nearer in colour than it is. The pixels right beside an occluded band
+// pass the check barely, with a flow the smoothing smeared across the edge; the first reliable
+// one is a little farther in, on the surface itself. The bonus is bounded because a pixel fails
+// the check also where its surface is too faint to match (its own flow smeared from the edges),
+// and there the first reliable pixel along a line is often another surface's: an unbounded
+// preference gave the left edge of a faint near panel the parallax of the panel behind (`closeup
+// scene flat --size 480x360`). The views keep the first fill: a wire's pixel finds no reliable
+// pixel of the wire along the eight lines, takes the background's flow and breaks the wire in
+// the views, while in the close-up's parallax the band's pixels matter more.
 //
 // `classify` marks the occluded pixels, copies every flow and lists the occluded pixels;
 // `mark_spans` (an indirect dispatch over the list) records where each line segment has them. On
@@ -28,9 +32,8 @@
 // most a fixed number of times, whatever the flows. The directions are offered in the order of
 // src/flow/reference.rs `cpu_occlusion_fill` (rows +x then −x, columns +y then −y, (1, 1),
 // (−1, −1), (1, −1), (−1, 1)), one dispatch after the other, and a later one replaces the held
-// pixel only where its colour is strictly nearer (in the depth fill: where it is reliable and the
-// held one is not, or as reliable and strictly nearer), the reference's tie rule, so the result
-// is the same.
+// pixel only where its colour is strictly nearer (in the depth fill: its distance less the bonus
+// of a reliable donor), the reference's tie rule, so the result is the same.
 // Each pixel lies on one line of each family and one segment of it, so no two invocations of a
 // dispatch write the same pixel.
 #import common
@@ -57,6 +60,9 @@ const OCCLUDED_BELOW: f32 = 0.36787944;
 const RELIABLE_FROM: f32 = 0.95;
 // In `nearest`, set on the index of a reliable donor.
 const RELIABLE_BIT: u32 = 0x80000000u;
+// What a reliable donor's colour distance (sum over R, G, B) is lessened by in the depth fill
+// (`FILL_RELIABLE_BONUS` in src/flow/mod.rs).
+const RELIABLE_BONUS: f32 = 0.2;
 
 @group(0) @binding(0) var<uniform> params: OcclusionFillParams;
 @group(0) @binding(1) var<storage, read> flow: array<vec2<f32>>;
@@ -191,21 +197,20 @@ fn is_reliable(i: u32) -> bool {
     return params.reliable_first != 0u && consistency[i] >= RELIABLE_FROM;
 }
 
-// Offers pixel j (`reliable` or not) to occluded pixel i: held where i holds none yet, where j is
-// reliable and the held one is not, or where both are as reliable and j's colour is strictly
-// nearer i's than the held one's (the distance: the sum over R, G, B).
+// Offers pixel j (`reliable` or not) to occluded pixel i: held where i holds none yet or where its
+// score is strictly below the held one's, the score being the colour distance to i (the sum over
+// R, G, B) less RELIABLE_BONUS for a reliable donor.
 fn offer(i: u32, j: u32, reliable: bool) {
     let own = colour[i].rgb;
     let diff = abs(colour[j].rgb - own);
+    let score = diff.x + diff.y + diff.z - select(0.0, RELIABLE_BONUS, reliable);
     let held = nearest[i];
     if held != 0u {
         let held_reliable = (held & RELIABLE_BIT) != 0u;
-        if held_reliable && !reliable {
-            return;
-        }
         let held_diff = abs(colour[(held & ~RELIABLE_BIT) - 1u].rgb - own);
-        if held_reliable == reliable
-            && !(diff.x + diff.y + diff.z < held_diff.x + held_diff.y + held_diff.z) {
+        let held_score = held_diff.x + held_diff.y + held_diff.z
+            - select(0.0, RELIABLE_BONUS, held_reliable);
+        if !(score < held_score) {
             return;
         }
     }

@@ -1156,3 +1156,72 @@ fn occlusion_fill_gives_occluded_pixels_their_surface_motion() {
         );
     }
 }
+
+/// One row of occluded, clear and reliable pixels for `cpu_occlusion_fill`, in the middle of a
+/// three-row image: each entry is the pixel's colour, its forward–backward error (in units of
+/// the threshold: 0 reliable, 0.5 clear but not reliable, 2 occluded) and the sign of its
+/// vertical flow, which sends it to a pixel centre of B's row above or below (whose B→A flow is
+/// set to give that error) and tells afterwards whose flow a filled pixel took. A's other rows
+/// go to B's middle row, whose flow sends nothing back: occluded, they are no donors, so only
+/// the row's own ±x lines offer any.
+fn fill_of_row(row: &[([f32; 3], f32, f32)], reliable_first: bool) -> Vec<f32> {
+    let w = row.len();
+    let mut ab: Vec<[f32; 2]> = (0..3 * w)
+        .map(|i| if i < w { [0.0, 1.0] } else { [0.0, -1.0] })
+        .collect();
+    let mut ba = vec![[3.0f32, 0.0]; 3 * w];
+    let mut colour_a = vec![[0.5, 0.5, 0.5, 1.0]; 3 * w];
+    for (x, &(rgb, error, sign)) in row.iter().enumerate() {
+        ab[w + x] = [0.0, sign];
+        let target = if sign > 0.0 { 2 * w + x } else { x };
+        ba[target] = [error, -sign];
+        colour_a[w + x] = [rgb[0], rgb[1], rgb[2], 1.0];
+    }
+    let colour_b = vec![[0.5, 0.5, 0.5, 1.0]; 3 * w];
+    let [forward, _] = cpu_occlusion_fill(
+        [&ab, &ba],
+        [&colour_a, &colour_b],
+        w as u32,
+        3,
+        1.0,
+        reliable_first,
+    );
+    forward[w..2 * w].iter().map(|v| v[1]).collect()
+}
+
+#[test]
+fn the_depth_fill_prefers_a_reliable_donor_of_the_pixels_own_colour_only() {
+    let (red, blue, bluish) = ([0.9, 0.1, 0.1], [0.1, 0.1, 0.9], [0.15, 0.1, 0.9]);
+    let mid = 10;
+    // A faint blue surface (its pixels clear but not reliable) between reliable red ones: the
+    // nearest reliable pixels on the line are red, the surface's own pixels are next to it.
+    let faint: Vec<_> = (0..21)
+        .map(|x| match x {
+            x if x == mid => (blue, 2.0, 1.0),
+            7..=13 => (blue, 0.5, 1.0),
+            _ => (red, 0.0, -1.0),
+        })
+        .collect();
+    assert_eq!(
+        fill_of_row(&faint, true)[mid],
+        1.0,
+        "took the red surface's flow"
+    );
+    assert_eq!(fill_of_row(&faint, false)[mid], 1.0);
+    // A reliable pixel of nearly the pixel's colour a little farther on beats a clear one of
+    // its very colour beside it (the smeared band by an occlusion), where the views' fill takes
+    // the nearer colour.
+    let beside: Vec<_> = (0..21)
+        .map(|x| match x {
+            x if x == mid => (blue, 2.0, 1.0),
+            7..=13 => (blue, 0.5, 1.0),
+            _ => (bluish, 0.0, -1.0),
+        })
+        .collect();
+    assert_eq!(
+        fill_of_row(&beside, true)[mid],
+        -1.0,
+        "kept the smeared neighbour's flow"
+    );
+    assert_eq!(fill_of_row(&beside, false)[mid], 1.0);
+}

@@ -184,10 +184,10 @@ pub struct FlowParams {
     pub occlusion_fill: bool,
     /// Also fill the occluded pixels a second way, for depth ([`FlowOutput::depth_forward`]):
     /// along each direction the first *reliable* pixel (check at least [`FILL_RELIABLE_FROM`])
-    /// is offered too, and a reliable donor beats any other, then the nearest colour. The
-    /// close-up measures parallax from these (`closeup zoom`, `eval`, the demo); the views
-    /// keep the first fill, in which a wire's pixels keep the wire's flow. Without
-    /// `occlusion_fill` the depth flows are the unfilled ones.
+    /// is offered too, and the nearest colour wins, a reliable donor's distance lessened by
+    /// [`FILL_RELIABLE_BONUS`]. The close-up measures parallax from these (`closeup zoom`,
+    /// `eval`, the demo); the views keep the first fill, in which a wire's pixels keep the
+    /// wire's flow. Without `occlusion_fill` the depth flows are the unfilled ones.
     pub depth_fill: bool,
 }
 
@@ -2050,6 +2050,13 @@ pub const OCCLUDED_BELOW: f32 = 0.367_879_44;
 /// The depth fill's reliable donors ([`FlowParams::depth_fill`]) have a check of at least this
 /// (`RELIABLE_FROM` in shaders/flow_occlusion_fill.wgsl): e below 0.23 of the threshold.
 pub const FILL_RELIABLE_FROM: f32 = 0.95;
+
+/// In the depth fill a reliable donor's colour distance to the occluded pixel (the sum of the
+/// absolute differences over R, G, B) counts as this much less (`RELIABLE_BONUS` in
+/// shaders/flow_occlusion_fill.wgsl): a reliable pixel of the pixel's own surface wins over a
+/// nearer unreliable one, a reliable pixel of another colour does not. Measured on the close-up
+/// scenes (README, "Close-up").
+pub const FILL_RELIABLE_BONUS: f32 = 0.2;
 
 /// `true` where a per-pixel check value (a confidence, or the plain forward–backward agreement)
 /// is below [`OCCLUDED_BELOW`].

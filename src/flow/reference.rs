@@ -322,8 +322,8 @@ pub fn cpu_occlusion_check(
 /// directions: `[A→B, B→A]` filled, from the final flows and the RGBA colours of A and B, with
 /// the GPU's order of directions and its tie rule. With `reliable_first` (the depth fill,
 /// [`super::FlowParams::depth_fill`]) each direction also offers its first reliable pixel (check
-/// at least [`super::FILL_RELIABLE_FROM`], match inside the image), and a reliable donor beats
-/// any other, then the nearest colour.
+/// at least [`super::FILL_RELIABLE_FROM`], match inside the image), and the nearest colour wins
+/// with a reliable donor's distance lessened by [`super::FILL_RELIABLE_BONUS`].
 pub fn cpu_occlusion_fill(
     flows: [&[[f32; 2]]; 2],
     colours: [&[[f32; 4]]; 2],
@@ -365,8 +365,9 @@ pub fn cpu_occlusion_fill(
                     continue;
                 }
                 let own = colour[i];
-                // (reliable, colour distance, flow) of the held donor.
-                let mut best: Option<(bool, f32, [f32; 2])> = None;
+                // (score, flow) of the held donor: its colour distance, less the bonus of a
+                // reliable one.
+                let mut best: Option<(f32, [f32; 2])> = None;
                 for (dx, dy) in [
                     (1, 0),
                     (-1, 0),
@@ -390,16 +391,19 @@ pub fn cpu_occlusion_fill(
                         let c = colour[j];
                         let distance =
                             (c[0] - own[0]).abs() + (c[1] - own[1]).abs() + (c[2] - own[2]).abs();
-                        let better = best.is_none_or(|(held_reliable, b, _)| {
-                            (is_reliable && !held_reliable)
-                                || (is_reliable == held_reliable && distance < b)
-                        });
-                        if better {
-                            best = Some((is_reliable, distance, flow[j]));
+                        // The shader's order of operations, so that ties fall alike.
+                        let score = distance
+                            - if is_reliable {
+                                super::FILL_RELIABLE_BONUS
+                            } else {
+                                0.0
+                            };
+                        if best.is_none_or(|(b, _)| score < b) {
+                            best = Some((score, flow[j]));
                         }
                     }
                 }
-                if let Some((_, _, v)) = best {
+                if let Some((_, v)) = best {
                     out[i] = v;
                 }
             }
