@@ -489,10 +489,11 @@ impl Renderer {
 
     /// [`Renderer::zoom_from_flow`] with the parallax along the baseline (the depth layers and
     /// the nearness) taken from `depth`, flows whose occluded pixels were filled for depth
-    /// ([`crate::flow::FlowParams::depth_fill`]), where given. The baseline direction and where
-    /// the pixels move and splat still come from `flows`: at s = 1 the close-up is the view at t
-    /// of `flows`, and on a pair with little motion (few pixels vote for the direction) the few
-    /// pixels the depth fill changes do not turn the baseline.
+    /// ([`crate::flow::FlowParams::depth_fill`]), where given, and so do the splat's depth keys
+    /// (which of two pixels landing together is nearer) except at s = 1. The baseline direction
+    /// and where the pixels move and splat still come from `flows`: at s = 1 the close-up is the
+    /// view at t of `flows`, and on a pair with little motion (few pixels vote for the
+    /// direction) the few pixels the depth fill changes do not turn the baseline.
     #[allow(clippy::too_many_arguments)]
     pub fn zoom_from_flow_and_depth(
         &self,
@@ -756,10 +757,25 @@ impl Renderer {
             &[&view],
             None,
         )?;
+        // The close-up's depth keys (which surface is nearer where two land on one pixel, and
+        // the farther side the radial fill takes) from the flows its magnification comes from:
+        // where the depth fill gave an occluded pixel its own surface's parallax, the views'
+        // flow would rank it with the occluder, and the hole it borders would be filled from
+        // the occluder's side. At s = 1 nothing moves and the close-up is the view at t, whose
+        // keys are the views'.
+        let closeup_inputs = crate::views::ViewInputs {
+            flow_ab: pab,
+            flow_ba: pba,
+            ..inputs
+        };
         vp.record_to_targets(
             gpu,
             &mut enc,
-            &inputs,
+            if params.s == 1.0 {
+                &inputs
+            } else {
+                &closeup_inputs
+            },
             params.t,
             view_params,
             [&targets[0], &targets[1]],
