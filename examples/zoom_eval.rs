@@ -5,7 +5,8 @@
 //! smallest share of the pixels a parallax layer needs, ZOOM_RIDGE the smoothing's plane-fit
 //! ridge (negative: the mean), ZOOM_AGREE_PX and ZOOM_AGREE_REL its agreement tolerance, for
 //! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off, ZOOM_NO_DEPTH_FILL=1 its
-//! depth fill (the parallax then comes from the views' flows). ZOOM_THRESHOLDS=1 prints
+//! depth fill (the parallax then comes from the views' flows), ZOOM_NO_RADIAL=1 the close-up's
+//! radial hole fill (the push-pull alone fills its holes). ZOOM_THRESHOLDS=1 prints
 //! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
 //! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`; the depth fill's as
 //! `<scene>_depth01.flo`, `<scene>_depth10.flo`), their confidences and each close-up's smoothed
@@ -142,6 +143,7 @@ fn main() -> anyhow::Result<()> {
                 agree_px: env_f32("ZOOM_AGREE_PX", defaults.agree_px),
                 agree_rel: env_f32("ZOOM_AGREE_REL", defaults.agree_rel),
                 fit_ridge: env_f32("ZOOM_RIDGE", defaults.fit_ridge),
+                radial_fill: std::env::var_os("ZOOM_NO_RADIAL").is_none(),
                 ..Default::default()
             };
             let mid = data.view_at(z.t).expect("view at t");
