@@ -1193,35 +1193,28 @@ fn fill_of_row(row: &[([f32; 3], f32, f32)], reliable_first: bool) -> Vec<f32> {
 fn the_depth_fill_prefers_a_reliable_donor_of_the_pixels_own_colour_only() {
     let (red, blue, bluish) = ([0.9, 0.1, 0.1], [0.1, 0.1, 0.9], [0.15, 0.1, 0.9]);
     let mid = 10;
-    // A faint blue surface (its pixels clear but not reliable) between reliable red ones: the
-    // nearest reliable pixels on the line are red, the surface's own pixels are next to it.
-    let faint: Vec<_> = (0..21)
-        .map(|x| match x {
-            x if x == mid => (blue, 2.0, 1.0),
-            7..=13 => (blue, 0.5, 1.0),
-            _ => (red, 0.0, -1.0),
-        })
-        .collect();
-    assert_eq!(
-        fill_of_row(&faint, true)[mid],
-        1.0,
-        "took the red surface's flow"
-    );
-    assert_eq!(fill_of_row(&faint, false)[mid], 1.0);
+    // 21 pixels: an occluded blue one in the middle of clear but unreliable blue ones (7 to 13,
+    // flow +1), between reliable pixels of colour `outer` (flow −1). Returns the middle pixel's
+    // vertical flow after the depth fill and after the views' fill.
+    let fills = |outer: [f32; 3]| {
+        let row: Vec<_> = (0..21)
+            .map(|x| match x {
+                x if x == mid => (blue, 2.0, 1.0),
+                7..=13 => (blue, 0.5, 1.0),
+                _ => (outer, 0.0, -1.0),
+            })
+            .collect();
+        (fill_of_row(&row, true)[mid], fill_of_row(&row, false)[mid])
+    };
+    // A faint blue surface between red ones: the nearest reliable pixels on the line are red,
+    // the surface's own pixels are next to it.
+    assert_eq!(fills(red), (1.0, 1.0), "took the red surface's flow");
     // A reliable pixel of nearly the pixel's colour a little farther on beats a clear one of
     // its very colour beside it (the smeared band by an occlusion), where the views' fill takes
     // the nearer colour.
-    let beside: Vec<_> = (0..21)
-        .map(|x| match x {
-            x if x == mid => (blue, 2.0, 1.0),
-            7..=13 => (blue, 0.5, 1.0),
-            _ => (bluish, 0.0, -1.0),
-        })
-        .collect();
     assert_eq!(
-        fill_of_row(&beside, true)[mid],
-        -1.0,
+        fills(bluish),
+        (-1.0, 1.0),
         "kept the smeared neighbour's flow"
     );
-    assert_eq!(fill_of_row(&beside, false)[mid], 1.0);
 }
