@@ -197,20 +197,20 @@ fn is_reliable(i: u32) -> bool {
     return params.reliable_first != 0u && consistency[i] >= RELIABLE_FROM;
 }
 
-// Offers pixel j (`reliable` or not) to occluded pixel i: held where i holds none yet or where its
-// score is strictly below the held one's, the score being the colour distance to i (the sum over
-// R, G, B) less RELIABLE_BONUS for a reliable donor.
+// Donor j's score for occluded pixel i: the colour distance (the sum over R, G, B) less
+// RELIABLE_BONUS for a reliable donor; the lower the better.
+fn donor_score(i: u32, j: u32, reliable: bool) -> f32 {
+    let diff = abs(colour[j].rgb - colour[i].rgb);
+    return diff.x + diff.y + diff.z - select(0.0, RELIABLE_BONUS, reliable);
+}
+
+// Offers pixel j (`reliable` or not) to occluded pixel i: held where i holds none yet or where
+// its score is strictly below the held one's.
 fn offer(i: u32, j: u32, reliable: bool) {
-    let own = colour[i].rgb;
-    let diff = abs(colour[j].rgb - own);
-    let score = diff.x + diff.y + diff.z - select(0.0, RELIABLE_BONUS, reliable);
     let held = nearest[i];
     if held != 0u {
-        let held_reliable = (held & RELIABLE_BIT) != 0u;
-        let held_diff = abs(colour[(held & ~RELIABLE_BIT) - 1u].rgb - own);
-        let held_score = held_diff.x + held_diff.y + held_diff.z
-            - select(0.0, RELIABLE_BONUS, held_reliable);
-        if !(score < held_score) {
+        let held_score = donor_score(i, (held & ~RELIABLE_BIT) - 1u, (held & RELIABLE_BIT) != 0u);
+        if !(donor_score(i, j, reliable) < held_score) {
             return;
         }
     }
