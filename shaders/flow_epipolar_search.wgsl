@@ -11,9 +11,10 @@
 // within `search_range` times its own length (at most `search_range_max` px) of its vector,
 // every pixel, then half and a quarter pixel either side of the best. The score is the patch's
 // sum of absolute differences weighted by luma similarity to the centre (the background's
-// pixels of the patch, which move otherwise, count little). The best replaces the vector only
-// if the whole-pixel search moved it and it costs less than `search_gain` times the vector's own
-// cost. A pixel that has no true match (occluded in the other view) may pick a wrong one: the
+// pixels of the patch, which move otherwise, count little). A whole-pixel move is taken only if
+// it costs less than `search_gain` times the vector's own cost. Then the vector, moved or not,
+// is refined to sub-pixel along the line on the same weighted patch (`refine_step`). A pixel
+// that has no true match (occluded in the other view) may pick a wrong one: the
 // forward–backward check that follows marks it, and the occlusion fill replaces it.
 #import common
 #import epipolar_params
@@ -34,6 +35,10 @@ const SEARCH_RADIUS: i32 = 2;
 const SEARCH_TAPS: u32 = 25u;
 // Whole-pixel steps of the coarse search: at most this many either side.
 const MAX_STEPS: i32 = 32;
+// Gauss–Newton steps of the sub-pixel refinement, and the least curvature it divides by (keep in
+// sync with EPIPOLAR_REFINE_ITERATIONS and EPIPOLAR_REFINE_MIN_CURVATURE in src/flow/mod.rs).
+const REFINE_ITERATIONS: u32 = 4u;
+const REFINE_MIN_CURVATURE: f32 = 1e-12;
 
 // One invocation, after the estimate: the search's workgroup counts, none where the pair is not
 // rigid. Every invocation costs on lavapipe, even one that returns at once: dispatched over the
@@ -99,23 +104,75 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             best_step = f32(s);
         }
     }
-    if best_step == 0.0 || !(best_cost < params.search_gain * own_cost) {
-        return;
-    }
-    // Halve the step twice about the best so far: quarter-pixel resolution.
-    for (var refine = 0; refine < 2; refine++) {
-        let half = select(0.25, 0.5, refine == 0);
-        let around = best_step;
-        for (var side = 0; side < 2; side++) {
-            let step = around + select(-half, half, side == 1);
-            let c = candidate_cost(p, f0, d, step, &template_patch, &weight);
-            if c < best_cost {
-                best_cost = c;
-                best_step = step;
+    let moved = best_step != 0.0;
+    if moved {
+        if !(best_cost < params.search_gain * own_cost) {
+            return;
+        }
+        // Halve the step twice about the best so far: quarter-pixel resolution.
+        for (var refine = 0; refine < 2; refine++) {
+            let half = select(0.25, 0.5, refine == 0);
+            let around = best_step;
+            for (var side = 0; side < 2; side++) {
+                let step = around + select(-half, half, side == 1);
+                let c = candidate_cost(p, f0, d, step, &template_patch, &weight);
+                if c < best_cost {
+                    best_cost = c;
+                    best_step = step;
+                }
             }
         }
     }
-    flow[i] = f0 + best_step * d;
+    // Then to sub-pixel, moved or not (`refine_step`): the whole-pixel search leaves a vector
+    // that it did not move where the LK left it, and the LK's window couples a thin structure
+    // to the pixels beside it (their residuals, where the structure covers them in the other
+    // view, and their gradients, which its edges reach). Kept only where the patch's weighted
+    // squared differences, which the refinement minimises, fall.
+    let refined = refine_step(p, f0, d, best_step, &template_patch, &weight);
+    if inside_image(p + f0 + refined * d, params.width, params.height)
+        && patch_ssd(p, f0 + refined * d, &template_patch, &weight)
+            < patch_ssd(p, f0 + best_step * d, &template_patch, &weight) {
+        best_step = refined;
+    }
+    if best_step != 0.0 {
+        flow[i] = f0 + best_step * d;
+    }
+}
+
+// `REFINE_ITERATIONS` Gauss–Newton steps along `d` from `start` minimising the patch's weighted
+// sum of squared differences, the derivative a central difference one pixel wide; at most
+// half a pixel from `start` (keep in sync with refine_step in src/flow/reference.rs).
+fn refine_step(
+    p: vec2<f32>,
+    f0: vec2<f32>,
+    d: vec2<f32>,
+    start: f32,
+    template_patch: ptr<function, array<f32, SEARCH_TAPS>>,
+    weight: ptr<function, array<f32, SEARCH_TAPS>>,
+) -> f32 {
+    var step = start;
+    let half_d = 0.5 * d;
+    for (var iteration = 0u; iteration < REFINE_ITERATIONS; iteration++) {
+        let f = f0 + step * d;
+        var num = 0.0;
+        var den = 0.0;
+        var k = 0u;
+        for (var dy = -SEARCH_RADIUS; dy <= SEARCH_RADIUS; dy++) {
+            for (var dx = -SEARCH_RADIUS; dx <= SEARCH_RADIUS; dx++) {
+                let s = p + f + vec2<f32>(f32(dx), f32(dy));
+                let residual = sample_target(s) - (*template_patch)[k];
+                let slope = sample_target(s + half_d) - sample_target(s - half_d);
+                num += (*weight)[k] * slope * residual;
+                den += (*weight)[k] * slope * slope;
+                k++;
+            }
+        }
+        if !(den > REFINE_MIN_CURVATURE) {
+            break;
+        }
+        step = clamp(step - num / den, start - 0.5, start + 0.5);
+    }
+    return step;
 }
 
 // The cost of `f0` moved by `step` px along `d`; a vector whose match leaves the image
@@ -147,6 +204,26 @@ fn patch_cost(
         for (var dx = -SEARCH_RADIUS; dx <= SEARCH_RADIUS; dx++) {
             let s = p + f + vec2<f32>(f32(dx), f32(dy));
             cost += (*weight)[k] * abs(sample_target(s) - (*template_patch)[k]);
+            k++;
+        }
+    }
+    return cost;
+}
+
+// The patch's weighted sum of squared differences at `f`, what `refine_step` minimises.
+fn patch_ssd(
+    p: vec2<f32>,
+    f: vec2<f32>,
+    template_patch: ptr<function, array<f32, SEARCH_TAPS>>,
+    weight: ptr<function, array<f32, SEARCH_TAPS>>,
+) -> f32 {
+    var cost = 0.0;
+    var k = 0u;
+    for (var dy = -SEARCH_RADIUS; dy <= SEARCH_RADIUS; dy++) {
+        for (var dx = -SEARCH_RADIUS; dx <= SEARCH_RADIUS; dx++) {
+            let s = p + f + vec2<f32>(f32(dx), f32(dy));
+            let r = sample_target(s) - (*template_patch)[k];
+            cost += (*weight)[k] * r * r;
             k++;
         }
     }

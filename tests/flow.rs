@@ -6,7 +6,7 @@ mod common;
 use closeup::eval::flow_errors;
 use closeup::flow::reference::{
     cpu_epipolar, cpu_epipolar_search, cpu_flat_prior, cpu_lk_level, cpu_occlusion_check,
-    cpu_occlusion_fill, cpu_variational,
+    cpu_occlusion_fill, cpu_variational, Epipole,
 };
 use closeup::flow::{FlowParams, Normalise, TrackStatus, FILL_RELIABLE_FROM, OCCLUDED_BELOW};
 use closeup::{FlowField, Image, Mask};
@@ -777,6 +777,53 @@ fn gpu_epipolar_search_matches_reference() {
             moved as f64 >= 0.002 * reference.len() as f64,
             "{label}: the search moved only {moved} vectors"
         );
+    }
+}
+
+#[test]
+fn the_thin_structure_search_refines_a_bar_to_sub_pixel() {
+    // A dark bar two pixels wide before a textured background, moving 5.5 px left where the
+    // background moves 2; the bar's vectors arrive 0.4 px short, as the LK can leave them, too
+    // little for the whole-pixel search to move them. (A bar whose edges fall mid-pixel keeps a
+    // bias under bilinear sampling, up to about 0.35 px at 1.5 px wide: not claimed here.)
+    let (w, h) = (64u32, 24u32);
+    let (bar_from, bar_width, bar_flow, background_flow) = (30.0f32, 2.0f32, -5.5f32, -2.0f32);
+    let view = |bar_at: f32, shift: f32| -> Vec<f32> {
+        let mut luma = Vec::with_capacity((w * h) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let (x0, x1) = (x as f32, x as f32 + 1.0);
+                let cover = (x1.min(bar_at + bar_width) - x0.max(bar_at)).clamp(0.0, 1.0);
+                // Texture in [0.3, 0.8]: the bar is the minority of every patch it is in.
+                let background = 0.3 + 0.5 * texture(x as f32 + 0.5 - shift, y as f32 + 0.5, 1.0);
+                luma.push(cover * 0.02 + (1.0 - cover) * background);
+            }
+        }
+        luma
+    };
+    let template = view(bar_from, 0.0);
+    let target = view(bar_from + bar_flow, background_flow);
+    let on_bar = |x: u32| (30..32).contains(&x);
+    let flow: Vec<[f32; 2]> = (0..w * h)
+        .map(|i| {
+            let on = on_bar(i % w);
+            [if on { bar_flow + 0.4 } else { background_flow }, 0.0]
+        })
+        .collect();
+    // Motion along x: the epipole at infinity on the x axis.
+    let epipole = Epipole {
+        point: [1.0, 0.0, 0.0],
+        consistent: 1.0,
+    };
+    let searched = cpu_epipolar_search(&template, &target, w, h, &flow, &epipole);
+    for y in 0..h {
+        for x in 30..32 {
+            let f = searched[(y * w + x) as usize];
+            assert!(
+                (f[0] - bar_flow).abs() < 0.1 && f[1].abs() < 1e-4,
+                "bar pixel ({x}, {y}): {f:?}, the bar moves {bar_flow}"
+            );
+        }
     }
 }
 

@@ -172,8 +172,11 @@ pub struct FlowParams {
     /// background's motion through the LK and the projection alike; this finds its own. At
     /// 640×480: `thin` wires' and poles' AEPE 1.07 → 0.46 px, views 36.93 → 37.41 dB,
     /// close-ups 25.07 → 27.22; `layers` and `exposure` +0.05 / +0.10 dB close-ups; the others
-    /// (not rigid, or no thin structures) unchanged. Its dispatch is indirect, empty where the
-    /// pair is not rigid; on a rigid pair at 1280×720 it costs about 1.2 s a frame on lavapipe.
+    /// (not rigid, or no thin structures) unchanged. Every such pixel's vector, moved or not, is
+    /// then refined along the line to sub-pixel by Gauss–Newton on the same weighted patch
+    /// (`thin` close-ups 27.55 → 28.15 dB, at 480×360 26.64 → 28.12; figures in the README).
+    /// Its dispatch is indirect, empty where the pair is not rigid; on `thin` at 1280×720 it
+    /// costs about 0.85 s a frame on lavapipe (0.65 without the refinement, the same day).
     pub epipolar_search: bool,
     /// Occlusion fill, the last step: a pixel whose final flows fail the forward–backward check
     /// while its match stays inside the image (occluded in the other view) takes the flow of
@@ -1735,6 +1738,11 @@ pub(crate) const EPIPOLAR_SEARCH_GAIN: f32 = 0.5;
 /// sync with SEARCH_RADIUS and MAX_STEPS there).
 pub(crate) const EPIPOLAR_SEARCH_RADIUS: i64 = 2;
 pub(crate) const EPIPOLAR_SEARCH_MAX_STEPS: i32 = 32;
+/// Gauss–Newton steps of the search's sub-pixel refinement and the least curvature (weighted sum
+/// of squared slopes) it divides by (keep in sync with REFINE_ITERATIONS and
+/// REFINE_MIN_CURVATURE in shaders/flow_epipolar_search.wgsl).
+pub(crate) const EPIPOLAR_REFINE_ITERATIONS: u32 = 4;
+pub(crate) const EPIPOLAR_REFINE_MIN_CURVATURE: f32 = 1e-12;
 
 /// The epipolar correction's parameters for a `width`×`height` flow (partial-sum grid and the
 /// thresholds documented in shaders/shared/epipolar_params.wgsl) whose LK ran at a level

@@ -653,24 +653,82 @@ pub fn cpu_epipolar_search(
                     (best_cost, best_step) = (c, s as f32);
                 }
             }
-            let clearly_better =
-                best_cost.partial_cmp(&(p.search_gain * own)) == Some(std::cmp::Ordering::Less);
-            if best_step == 0.0 || !clearly_better {
-                continue;
-            }
-            for half in [0.5f32, 0.25] {
-                let around = best_step;
-                for step in [around - half, around + half] {
-                    let c = candidate(step);
-                    if c < best_cost {
-                        (best_cost, best_step) = (c, step);
+            if best_step != 0.0 {
+                let clearly_better =
+                    best_cost.partial_cmp(&(p.search_gain * own)) == Some(std::cmp::Ordering::Less);
+                if !clearly_better {
+                    continue;
+                }
+                for half in [0.5f32, 0.25] {
+                    let around = best_step;
+                    for step in [around - half, around + half] {
+                        let c = candidate(step);
+                        if c < best_cost {
+                            (best_cost, best_step) = (c, step);
+                        }
                     }
                 }
             }
-            out[i] = [f0[0] + best_step * d[0], f0[1] + best_step * d[1]];
+            let refined = refine_step(&patch, target, w, h, [px, py], f0, d, best_step);
+            let ssd = |step: f32| {
+                let f = [f0[0] + step * d[0], f0[1] + step * d[1]];
+                patch.iter().fold(0.0f32, |acc, &(dx, dy, v, wt)| {
+                    let s = bilinear(target, w, h, px + f[0] + dx as f32, py + f[1] + dy as f32);
+                    acc + wt * (s - v) * (s - v)
+                })
+            };
+            if inside_image(
+                px + f0[0] + refined * d[0],
+                py + f0[1] + refined * d[1],
+                w,
+                h,
+            ) && ssd(refined) < ssd(best_step)
+            {
+                best_step = refined;
+            }
+            if best_step != 0.0 {
+                out[i] = [f0[0] + best_step * d[0], f0[1] + best_step * d[1]];
+            }
         }
     }
     out
+}
+
+/// The search's sub-pixel refinement (flow_epipolar_search's `refine_step`): Gauss–Newton along
+/// `d` from `start` on the patch's weighted squared differences, in the same f32 order.
+#[allow(clippy::too_many_arguments)]
+fn refine_step(
+    patch: &[(i64, i64, f32, f32)],
+    target: &[f32],
+    w: u32,
+    h: u32,
+    p: [f32; 2],
+    f0: [f32; 2],
+    d: [f32; 2],
+    start: f32,
+) -> f32 {
+    let mut step = start;
+    let half_d = [0.5 * d[0], 0.5 * d[1]];
+    for _ in 0..super::EPIPOLAR_REFINE_ITERATIONS {
+        let f = [f0[0] + step * d[0], f0[1] + step * d[1]];
+        let (mut num, mut den) = (0.0f32, 0.0f32);
+        for &(dx, dy, v, wt) in patch {
+            let (sx, sy) = (p[0] + f[0] + dx as f32, p[1] + f[1] + dy as f32);
+            let residual = bilinear(target, w, h, sx, sy) - v;
+            let slope = bilinear(target, w, h, sx + half_d[0], sy + half_d[1])
+                - bilinear(target, w, h, sx - half_d[0], sy - half_d[1]);
+            num += wt * slope * residual;
+            den += wt * slope * slope;
+        }
+        // A NaN curvature stops it too, as on the GPU.
+        if den.partial_cmp(&super::EPIPOLAR_REFINE_MIN_CURVATURE)
+            != Some(std::cmp::Ordering::Greater)
+        {
+            break;
+        }
+        step = (step - num / den).clamp(start - 0.5, start + 0.5);
+    }
+    step
 }
 
 /// Epipole of a rigid pair's flow as `cpu_epipolar` estimated it: the homogeneous point
