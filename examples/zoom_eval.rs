@@ -6,7 +6,8 @@
 //! ridge (negative: the mean), ZOOM_AGREE_PX and ZOOM_AGREE_REL its agreement tolerance, for
 //! ablations; ZOOM_NO_OCC_FILL=1 turns the flow's occlusion fill off, ZOOM_NO_DEPTH_FILL=1 its
 //! depth fill (the parallax then comes from the views' flows), ZOOM_NO_RADIAL=1 the close-up's
-//! radial hole fill (the push-pull alone fills its holes). ZOOM_THRESHOLDS=1 prints
+//! radial hole fill (the push-pull alone fills its holes), ZOOM_FLOW_REG the flow's (views')
+//! LK regularisation. ZOOM_THRESHOLDS=1 prints
 //! the layer thresholds of both close-ups. ZOOM_DUMP=1 writes the images to target/zoom_eval,
 //! with the pipeline's flows (`<scene>_01.flo`, `<scene>_10.flo`; the depth fill's as
 //! `<scene>_depth01.flo`, `<scene>_depth10.flo`), their confidences and each close-up's smoothed
@@ -89,6 +90,7 @@ fn main() -> anyhow::Result<()> {
             ..Default::default()
         };
         options.flow.occlusion_fill = std::env::var_os("ZOOM_NO_OCC_FILL").is_none();
+        options.flow.regularisation = env_f32("ZOOM_FLOW_REG", options.flow.regularisation);
         // The close-up's parallax from the depth fill, as `closeup zoom` and `closeup eval`;
         // ZOOM_NO_DEPTH_FILL=1 takes it from the views' flows instead.
         options.flow.depth_fill = std::env::var_os("ZOOM_NO_DEPTH_FILL").is_none();

@@ -827,6 +827,39 @@ fn the_thin_structure_search_refines_a_bar_to_sub_pixel() {
     }
 }
 
+#[test]
+fn depth_flows_of_their_own_estimate_leave_the_views_flows_alone() {
+    let r = common::renderer();
+    let scene = closeup::scene::render_scene("flat", 160, 120).unwrap();
+    let (a, b) = (&scene.views[0], &scene.views[4]);
+    let views = r.flow(a, b, &FlowParams::default()).unwrap();
+    let with_depth = FlowParams {
+        depth_fill: true,
+        ..FlowParams::default()
+    };
+    assert_ne!(with_depth.depth_regularisation, with_depth.regularisation);
+    let both = r.flow(a, b, &with_depth).unwrap();
+    assert_eq!(both.forward.vectors, views.forward.vectors);
+    assert_eq!(both.backward.vectors, views.backward.vectors);
+    assert_eq!(both.confidence_forward, views.confidence_forward);
+    // The depth flows are the second estimate's, not the views' refilled.
+    let same_estimate = r
+        .flow(
+            a,
+            b,
+            &FlowParams {
+                depth_regularisation: with_depth.regularisation,
+                ..with_depth.clone()
+            },
+        )
+        .unwrap();
+    let [depth, _] = both.depth().expect("depth flows asked for");
+    let [refilled, _] = same_estimate.depth().expect("depth flows asked for");
+    assert!(count_apart(&depth.vectors, &refilled.vectors, 0.05) > 0);
+    // Timed apart where the adapter has timestamps.
+    assert!(views.timings.is_empty() || both.timings.iter().any(|t| t.name.starts_with("depth ")));
+}
+
 /// How many vectors of `a` and `b` differ by more than `by` px in either component.
 fn count_apart(a: &[[f32; 2]], b: &[[f32; 2]], by: f32) -> usize {
     a.iter()
@@ -1012,7 +1045,8 @@ fn moving_flows_without_and_with_fill() -> (
     (scene, without, with)
 }
 
-/// The default flows of `a` → `b` without and with the occlusion fill (and the depth fill).
+/// The default flows of `a` → `b` without and with the occlusion fill (and the depth fill, of
+/// the same estimate: the depth regularisation the views').
 fn flows_without_and_with_fill(
     a: &Image,
     b: &Image,
@@ -1021,6 +1055,7 @@ fn flows_without_and_with_fill(
     let params = |occlusion_fill| FlowParams {
         occlusion_fill,
         depth_fill: occlusion_fill,
+        depth_regularisation: FlowParams::default().regularisation,
         ..FlowParams::default()
     };
     (

@@ -41,6 +41,10 @@ pub struct FlowParamArgs {
     /// Regularisation added to the structure tensor.
     #[arg(long, default_value_t = FlowParams::default().regularisation)]
     pub flow_regularisation: f32,
+    /// Regularisation of the second estimate that gives a close-up its depth flows (`zoom`,
+    /// `eval`, `demo`); the views' flows keep `--flow-regularisation`.
+    #[arg(long, default_value_t = FlowParams::default().depth_regularisation)]
+    pub flow_depth_regularisation: f32,
     /// Weight in [0, 1] of the brightness-offset compensation of the LK solve: each window's
     /// brightness offset is solved for with its motion (0 = plain brightness constancy); auto
     /// gives 0.5 to a pair whose colour correction is (nearly) the identity, rising to 1 as
@@ -146,6 +150,7 @@ impl FlowParamArgs {
             window_sigma: self.flow_window_sigma,
             iterations: self.flow_iterations,
             regularisation: self.flow_regularisation,
+            depth_regularisation: self.flow_depth_regularisation,
             offset_compensation: self.flow_offset_compensation.0,
             coarse_extra_iterations: self.flow_coarse_extra_iterations,
             select_offset: self.flow_select_offset,

@@ -192,6 +192,16 @@ pub struct FlowParams {
     /// `eval`, the demo); the views keep the first fill, in which a wire's pixels keep the
     /// wire's flow. Without `occlusion_fill` the depth flows are the unfilled ones.
     pub depth_fill: bool,
+    /// With [`FlowParams::depth_fill`], the depth flows come from an estimate of their own whose
+    /// LK solve adds this to the tensor's diagonal instead of [`FlowParams::regularisation`]
+    /// (the same value: one estimate serves both). With the views' regularisation a surface of
+    /// faint texture keeps too little of its flow: `flat`'s near panel at 480×360 has a median
+    /// 0.51 px too little of its 17.8 px, 0.21 at 1e-7. A view hardly shows that, but a
+    /// close-up magnifies by the parallax whatever the texture. Less regularisation costs the
+    /// flow elsewhere (1e-7 for both: AEPE `layers` 0.080 → 0.089 px, `moving` 0.216 → 0.243,
+    /// Big Buck Bunny views 37.90 → 37.82 dB), so the views keep theirs, at the price of a
+    /// second estimate wherever depth flows are asked for. Figures in the README.
+    pub depth_regularisation: f32,
 }
 
 impl Default for FlowParams {
@@ -227,6 +237,7 @@ impl Default for FlowParams {
             epipolar_search: true,
             occlusion_fill: true,
             depth_fill: false,
+            depth_regularisation: 1e-7,
         }
     }
 }
@@ -257,6 +268,9 @@ impl FlowParams {
         }
         if !(self.regularisation.is_finite() && self.regularisation >= 0.0) {
             return bad("regularisation must be a non-negative number");
+        }
+        if !(self.depth_regularisation.is_finite() && self.depth_regularisation >= 0.0) {
+            return bad("depth regularisation must be a non-negative number");
         }
         if self
             .offset_compensation
@@ -1892,11 +1906,43 @@ impl Renderer {
         &self,
         width: u32,
         height: u32,
-        [luma_a, luma_b]: [&[f32]; 2],
+        luma: [&[f32]; 2],
         colour: [&[[f32; 4]]; 2],
         params: &FlowParams,
     ) -> Result<FlowOutput> {
         params.validate()?;
+        if !(params.depth_fill && params.depth_regularisation != params.regularisation) {
+            return self.estimate(width, height, luma, colour, params);
+        }
+        let views = FlowParams {
+            depth_fill: false,
+            ..params.clone()
+        };
+        let mut out = self.estimate(width, height, luma, colour, &views)?;
+        let depth = FlowParams {
+            regularisation: params.depth_regularisation,
+            ..params.clone()
+        };
+        let depth = self.estimate(width, height, luma, colour, &depth)?;
+        out.depth_forward = depth.depth_forward;
+        out.depth_backward = depth.depth_backward;
+        out.timings
+            .extend(depth.timings.into_iter().map(|t| PassTiming {
+                name: format!("depth {}", t.name),
+                gpu_ms: t.gpu_ms,
+            }));
+        Ok(out)
+    }
+
+    /// One estimate of both flows (and of the depth flows, where `params` asks for them).
+    fn estimate(
+        &self,
+        width: u32,
+        height: u32,
+        [luma_a, luma_b]: [&[f32]; 2],
+        colour: [&[[f32; 4]]; 2],
+        params: &FlowParams,
+    ) -> Result<FlowOutput> {
         let gpu = self.gpu();
         gpu.check_size(width, height, 16)?;
         let passes = self.pass_set::<FlowPasses>()?;
