@@ -91,7 +91,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         i32(ceil(min(params.search_range * length(f0), params.search_range_max))),
         MAX_STEPS,
     );
-    let own_cost = patch_cost(p, f0, &template_patch, &weight);
+    let own_cost = patch_cost(p, f0, &template_patch, &weight, false);
     var best_cost = own_cost;
     var best_step = 0.0;
     for (var s = -steps; s <= steps; s++) {
@@ -130,8 +130,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // squared differences, which the refinement minimises, fall.
     let refined = refine_step(p, f0, d, best_step, &template_patch, &weight);
     if inside_image(p + f0 + refined * d, params.width, params.height)
-        && patch_ssd(p, f0 + refined * d, &template_patch, &weight)
-            < patch_ssd(p, f0 + best_step * d, &template_patch, &weight) {
+        && patch_cost(p, f0 + refined * d, &template_patch, &weight, true)
+            < patch_cost(p, f0 + best_step * d, &template_patch, &weight, true) {
         best_step = refined;
     }
     if best_step != 0.0 {
@@ -189,33 +189,17 @@ fn candidate_cost(
     if !inside_image(p + f, params.width, params.height) {
         return 3.0e38;
     }
-    return patch_cost(p, f, template_patch, weight);
+    return patch_cost(p, f, template_patch, weight, false);
 }
 
+// The patch's weighted sum of absolute differences at `f` (what the search ranks by) or, with
+// `squared`, of squared ones (what `refine_step` minimises).
 fn patch_cost(
     p: vec2<f32>,
     f: vec2<f32>,
     template_patch: ptr<function, array<f32, SEARCH_TAPS>>,
     weight: ptr<function, array<f32, SEARCH_TAPS>>,
-) -> f32 {
-    var cost = 0.0;
-    var k = 0u;
-    for (var dy = -SEARCH_RADIUS; dy <= SEARCH_RADIUS; dy++) {
-        for (var dx = -SEARCH_RADIUS; dx <= SEARCH_RADIUS; dx++) {
-            let s = p + f + vec2<f32>(f32(dx), f32(dy));
-            cost += (*weight)[k] * abs(sample_target(s) - (*template_patch)[k]);
-            k++;
-        }
-    }
-    return cost;
-}
-
-// The patch's weighted sum of squared differences at `f`, what `refine_step` minimises.
-fn patch_ssd(
-    p: vec2<f32>,
-    f: vec2<f32>,
-    template_patch: ptr<function, array<f32, SEARCH_TAPS>>,
-    weight: ptr<function, array<f32, SEARCH_TAPS>>,
+    squared: bool,
 ) -> f32 {
     var cost = 0.0;
     var k = 0u;
@@ -223,7 +207,7 @@ fn patch_ssd(
         for (var dx = -SEARCH_RADIUS; dx <= SEARCH_RADIUS; dx++) {
             let s = p + f + vec2<f32>(f32(dx), f32(dy));
             let r = sample_target(s) - (*template_patch)[k];
-            cost += (*weight)[k] * r * r;
+            cost += (*weight)[k] * select(abs(r), r * r, squared);
             k++;
         }
     }

@@ -625,12 +625,15 @@ pub fn cpu_epipolar_search(
             }
             let d = [ddx / len, ddy / len];
             let f0 = flow[i];
-            let cost = |f: [f32; 2]| {
+            // Absolute differences (the search's ranking) or squared ones (the refinement's).
+            let patch_cost = |f: [f32; 2], squared: bool| {
                 patch.iter().fold(0.0f32, |acc, &(dx, dy, v, wt)| {
                     let s = bilinear(target, w, h, px + f[0] + dx as f32, py + f[1] + dy as f32);
-                    acc + wt * (s - v).abs()
+                    let r = s - v;
+                    acc + wt * if squared { r * r } else { r.abs() }
                 })
             };
+            let cost = |f: [f32; 2]| patch_cost(f, false);
             let candidate = |step: f32| {
                 let f = [f0[0] + step * d[0], f0[1] + step * d[1]];
                 if inside_image(px + f[0], py + f[1], w, h) {
@@ -670,13 +673,7 @@ pub fn cpu_epipolar_search(
                 }
             }
             let refined = refine_step(&patch, target, w, h, [px, py], f0, d, best_step);
-            let ssd = |step: f32| {
-                let f = [f0[0] + step * d[0], f0[1] + step * d[1]];
-                patch.iter().fold(0.0f32, |acc, &(dx, dy, v, wt)| {
-                    let s = bilinear(target, w, h, px + f[0] + dx as f32, py + f[1] + dy as f32);
-                    acc + wt * (s - v) * (s - v)
-                })
-            };
+            let ssd = |step: f32| patch_cost([f0[0] + step * d[0], f0[1] + step * d[1]], true);
             if inside_image(
                 px + f0[0] + refined * d[0],
                 py + f0[1] + refined * d[1],
