@@ -785,7 +785,7 @@ fn the_thin_structure_search_refines_a_bar_to_sub_pixel() {
     // A dark bar two pixels wide before a textured background, moving 5.5 px left where the
     // background moves 2; the bar's vectors arrive 0.4 px short, as the LK can leave them, too
     // little for the whole-pixel search to move them. (A bar whose edges fall mid-pixel keeps a
-    // bias under bilinear sampling, up to about 0.35 px at 1.5 px wide: not claimed here.)
+    // bias under bilinear sampling, up to about 0.37 px at 1.5 px wide: not claimed here.)
     let (w, h) = (64u32, 24u32);
     let (bar_from, bar_width, bar_flow, background_flow) = (30.0f32, 2.0f32, -5.5f32, -2.0f32);
     let view = |bar_at: f32, shift: f32| -> Vec<f32> {
